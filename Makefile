@@ -1,0 +1,40 @@
+# Quick start: `make walk` and `make test`. Both create .venv when missing.
+PYTHON ?= python3.11
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: walk test fourlink model gains diagram bench clean
+
+$(STAMP): pyproject.toml
+	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	@touch $(STAMP)
+
+# The main job: the default scenario for 15 s, results in out/walk.
+walk: $(STAMP)
+	$(BIN)/vls-walk --duration 15 --out out/walk --force
+
+# The whole test suite.
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+fourlink: $(STAMP)
+	$(BIN)/vls-fourlink --out out/fourlink --force
+
+model: $(STAMP)
+	$(BIN)/vls-model --out out/model --force
+
+gains: $(STAMP)
+	$(BIN)/vls-gains --duration 15 --out out/gains --force
+
+diagram: $(STAMP)
+	$(BIN)/vls-diagram --scenario default --out out/diagram --force
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/bench_drm.py
+	$(BIN)/python benchmarks/bench_walk.py
+
+clean:
+	rm -rf out

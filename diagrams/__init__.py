@@ -1,0 +1,1 @@
+"""Diagram builders, typed scenarios and the command-line programs."""

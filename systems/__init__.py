@@ -1,0 +1,2 @@
+"""Drake LeafSystems of the project and the numerics they use (DRM library,
+support-rooted dynamics)."""
