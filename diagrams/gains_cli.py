@@ -1,0 +1,489 @@
+"""`vls-gains`: DRM along the walk for the paper's three gains (paper section 5, Figs. 13-17).
+
+    vls-gains --duration S --out DIR [--force] [--jobs N] [--transient-steps K]
+              [--scenarios high_gain,middle_gain,low_gain]
+
+Runs the high (Kp = diag[20, 290, 1100]), middle (diag[20, 290, 950]) and low
+(diag[20, 290, 900]) gain scenarios, each in its own process (they are
+independent; ``--jobs`` of them at a time, default min(3, CPUs)), with the DRM
+monitor (:mod:`systems.drm_monitor`) sampling every 3 ms, and writes into DIR:
+
+- ``gains.json``: per gain ``fell``, ``fell_at_s``, ``duration_s``, ``steps``,
+  ``mean_step_length_m``, ``mean_speed_kmh`` (the definitions of ``vls-walk``),
+  ``drmsi`` and ``rmsi`` (``mean``, ``min``, ``max`` after the transient),
+  ``drmsi_mean_step_range`` and ``rmsi_mean_step_range`` (mean over the steps
+  after the transient of max - min within the step), ``mean_waist_height_m``
+  (the pelvis = waist frame origin, after the transient), ``wall_s``; plus
+  the definitions used (``transient``, monitor parameters);
+- ``fig14_drmsi.png``, ``fig15_rmsi.png``: DRMSI and RMSI against time up to
+  15 s, three gains on each (paper Figs. 14, 15);
+- ``fig16_drmsi_zoom.png``, ``fig17_rmsi_zoom.png``: the same around
+  t = 13.5 s (13.5 +/- 1 s; the last 2 s when the run is shorter) (Figs. 16, 17);
+- ``fig13a_high_gain.png``, ``fig13b_middle_gain.png``, ``fig13c_low_gain.png``:
+  side views of the humanoid with its DRM ellipsoids at the joints (scaled
+  for visibility) at comparable phases of one step for each gain: the middle
+  of the support-foot-flat phase and the middle of the toe-pivot phase of the
+  last step that starts before t = 13.5 s (Fig. 13 a-c);
+- ``drm_<gain>.npz``: the logged DRM vector (names included) and gait vector.
+
+Transient: the first ``--transient-steps`` leg exchanges (default 5, the
+count ``vls-walk``'s cycle fraction skips); statistics use the samples after
+that exchange. A run with fewer exchanges uses all its samples and says so
+(``transient_removed: false``).
+
+Bad input prints one ``error: ...`` line and exits with status 2; the output
+folder is built in a temporary sibling and renamed at the end, so it is either
+complete or untouched. A gain that falls is a result (``fell: true``).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import json
+import math
+import multiprocessing
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from diagrams.diagram_cli import OneLineArgumentParser, OutputDirError, check_output_dir, staged_output_dir
+
+__all__ = ["main", "run_gain", "gain_statistics", "GAIN_SCENARIOS", "FIGURE_FILES"]
+
+GAIN_SCENARIOS = ("high_gain", "middle_gain", "low_gain")
+GAIN_COLORS = {"high_gain": "tab:red", "middle_gain": "tab:green", "low_gain": "tab:blue"}
+ZOOM_CENTRE_S = 13.5
+ZOOM_HALF_WIDTH_S = 1.0
+PLOT_UNTIL_S = 15.0
+FIGURE_FILES = {
+    "fig14": "fig14_drmsi.png",
+    "fig15": "fig15_rmsi.png",
+    "fig16": "fig16_drmsi_zoom.png",
+    "fig17": "fig17_rmsi_zoom.png",
+}
+_FIG13_LETTERS = "abcdefghij"
+
+
+# ---------------------------------------------------------------- one gain (worker process)
+def _side_view(plant, context, humanoid) -> list[tuple[str, np.ndarray]]:
+    """Polylines (kind, (k, 2) x-z points) of the humanoid, for a side view."""
+    instance = humanoid.model_instance
+
+    def point(body, p=(0.0, 0.0, 0.0)):
+        X = plant.EvalBodyPoseInWorld(context, plant.GetBodyByName(body, instance))
+        return (X @ np.asarray(p, dtype=float))[[0, 2]]
+
+    params = humanoid.params
+    lines = []
+    for side in ("left", "right"):
+        kind = f"leg.{side}"
+        lines.append((kind, np.array([point("waist"), point(f"{side}_lower_leg"), point(f"{side}_foot")])))
+        heel, toe = humanoid.p_FootHeel, humanoid.p_FootToe
+        lines.append((f"foot.{side}", np.array([point(f"{side}_foot"), point(f"{side}_foot", heel),
+                                                point(f"{side}_foot", toe), point(f"{side}_foot")])))
+        hand_length = params.links["hand"].length
+        lines.append((f"arm.{side}", np.array([point(f"{side}_upper_arm"), point(f"{side}_lower_arm"),
+                                               point(f"{side}_hand"), point(f"{side}_hand", (0, 0, -hand_length))])))
+        lines.append((f"shoulder.{side}", np.array([point("upper_body", (0, 0, params.links["upper_body"].length)),
+                                                    point(f"{side}_upper_arm")])))
+    lines.append(("trunk", np.array([point("waist"), point("middle_body"), point("upper_body"), point("head")])))
+    head_length = params.links["head"].length
+    centre = point("head", (0, 0, head_length / 2))
+    angle = np.linspace(0, 2 * np.pi, 40)
+    lines.append(("head", centre + (head_length / 2) * np.column_stack([np.cos(angle), np.sin(angle)])))
+    return lines
+
+
+def _snapshot(plant, context, humanoid, evaluator, support_side, toe_pivot, t, phase) -> dict:
+    sample = evaluator.Evaluate(context, support_side, toe_pivot, t)
+    ellipsoids = []
+    for e in sample.drm_ellipsoids:
+        ellipsoids.append({
+            "label": e.label, "dimension": e.dimension, "centre_xz": e.p_WC[[0, 2]],
+            "axes_xz": e.R_WE[[0, 2], :2], "radii": e.radii[:2]})
+    return {"time": float(t), "phase": phase, "support_side": support_side,
+            "toe_pivot": bool(toe_pivot), "lines": _side_view(plant, context, humanoid),
+            "ellipsoids": ellipsoids, "drmsi": sample.drmsi, "rmsi": sample.rmsi}
+
+
+def _pick_snapshot_times(t, toe_pivot, exchange_count, centre_s):
+    """Middle of the flat and of the toe-pivot run within the last step that
+    starts before ``centre_s`` (else the last step; else the whole run)."""
+    starts = np.flatnonzero(np.diff(exchange_count) > 0) + 1
+    bounds = [0] + list(starts) + [len(t)]
+    chosen = (0, len(t))
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        if b - a < 2:
+            continue
+        if t[a] <= centre_s:
+            chosen = (a, b)
+    a, b = chosen
+    picks = {}
+    for phase, flag in (("support foot flat", 0), ("support toe pivot", 1)):
+        run = np.flatnonzero(toe_pivot[a:b] == flag)
+        if len(run) == 0:
+            run = np.flatnonzero(toe_pivot == flag)
+            base = 0
+        else:
+            base = a
+        if len(run):
+            # the longest contiguous run of this phase
+            splits = np.split(run, np.flatnonzero(np.diff(run) > 1) + 1)
+            longest = max(splits, key=len)
+            picks[phase] = base + int(longest[len(longest) // 2])
+    return picks
+
+
+def run_gain(name: str, duration_s: float) -> dict:
+    """Simulates one scenario with the DRM monitor; returns plain arrays (picklable)."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import EventStatus
+
+    from diagrams.scenario import load_scenario
+    from diagrams.walk_cli import step_metrics
+    from diagrams.walking import build_walking_diagram
+
+    scenario = load_scenario(name)
+    scenario.drm_monitor.enabled = True
+    diagram, handles = build_walking_diagram(scenario)
+    monitor = handles.extras["drm_monitor"]
+    plant = handles.plant
+    humanoid = handles.humanoid
+    simulator = Simulator(diagram)
+    root = simulator.get_mutable_context()
+    handles.set_initial_state(root)
+    plant_context = plant.GetMyContextFromRoot(root)
+    instance = humanoid.model_instance
+    head = plant.GetBodyByName("head", instance)
+    waist = plant.GetBodyByName("waist", instance)
+    fall = {"at": None, "reason": ""}
+    next_check = [0.0]
+
+    def fall_monitor(context):
+        t = context.get_time()
+        if t < next_check[0]:
+            return EventStatus.DidNothing()
+        next_check[0] = t + scenario.fall.check_period_s
+        z_head = plant.EvalBodyPoseInWorld(plant_context, head).translation()[2]
+        z_waist = plant.EvalBodyPoseInWorld(plant_context, waist).translation()[2]
+        reason = ""
+        if z_head < scenario.fall.min_head_height_m:
+            reason = f"head at {z_head:.3f} m < {scenario.fall.min_head_height_m} m"
+        elif z_waist < scenario.fall.min_pelvis_height_m:
+            reason = f"pelvis at {z_waist:.3f} m < {scenario.fall.min_pelvis_height_m} m"
+        if reason:
+            fall["at"], fall["reason"] = t, reason
+            return EventStatus.ReachedTermination(diagram, reason)
+        return EventStatus.DidNothing()
+
+    simulator.set_monitor(fall_monitor)
+    simulator.Initialize()
+    wall0 = time.perf_counter()
+    failure = ""
+    try:
+        simulator.AdvanceTo(duration_s)
+    except Exception as e:  # a failed run is reported with what was logged
+        failure = f"{type(e).__name__}: {(str(e).strip().splitlines() or [''])[0]}"
+    wall = time.perf_counter() - wall0
+
+    drm_log = handles.loggers["drm_vector"].FindLog(root)
+    state_log = handles.loggers["state"].FindLog(root)
+    gait_log = handles.loggers["gait_vector"].FindLog(root)
+    t = drm_log.sample_times()
+    drm = drm_log.data().T
+    ts = state_log.sample_times()
+    x = state_log.data().T
+    # Align the state and gait logs to the DRM samples (same period; nearest previous).
+    k_state = np.clip(np.searchsorted(ts, t, side="right") - 1, 0, max(len(ts) - 1, 0))
+    tg = gait_log.sample_times()
+    k_gait = np.clip(np.searchsorted(tg, t, side="right") - 1, 0, max(len(tg) - 1, 0))
+    gait = gait_log.data().T[k_gait] if len(tg) else np.zeros((len(t), 5))
+    x = x[k_state]
+
+    scratch = plant.CreateDefaultContext()
+    feet = {side: plant.GetBodyByName(f"{side}_foot", instance) for side in ("left", "right")}
+    foot_x = {side: np.zeros(len(t)) for side in feet}
+    waist_W = np.zeros((len(t), 3))
+    for k in range(len(t)):
+        plant.SetPositionsAndVelocities(scratch, instance, x[k])
+        waist_W[k] = plant.EvalBodyPoseInWorld(scratch, waist).translation()
+        for side, body in feet.items():
+            foot_x[side][k] = plant.EvalBodyPoseInWorld(scratch, body).translation()[0]
+    exchange_count = np.round(gait[:, 3]).astype(int)
+    support_is_left = gait[:, 1]
+    steps, lengths, speed, _ = step_metrics(t, exchange_count, support_is_left, foot_x, waist_W[:, 0])
+
+    names = monitor.vector_names()
+    toe = np.round(drm[:, names.index("toe_pivot")]).astype(int)
+    snapshots = []
+    picks = _pick_snapshot_times(t, toe, exchange_count, ZOOM_CENTRE_S)
+    for phase, k in picks.items():
+        plant.SetPositionsAndVelocities(scratch, instance, x[k])
+        side = "left" if drm[k, names.index("support_is_left")] > 0.5 else "right"
+        snapshots.append(_snapshot(plant, scratch, humanoid, monitor.evaluator, side,
+                                   bool(toe[k]), t[k], phase))
+    drawing = scenario.drm_monitor
+    return {
+        "name": name,
+        "kp": list(scenario.controller.kp),
+        "t": t, "drm": drm, "names": names, "gait": gait,
+        "waist_z": waist_W[:, 2], "exchange_count": exchange_count,
+        "fell": fall["at"] is not None, "fell_at_s": fall["at"], "fall_reason": fall["reason"],
+        "failure": failure,
+        "duration_s": float(root.get_time()),
+        "steps": int(steps),
+        "step_lengths_m": [float(v) for v in lengths],
+        "mean_speed_kmh": None if speed is None else 3.6 * float(speed),
+        "wall_s": wall,
+        "snapshots": snapshots,
+        "meters_per_unit": drawing.meshcat_meters_per_unit,
+        "max_radius_m": drawing.meshcat_max_radius_m,
+        "monitor_params": {
+            "period_s": monitor.params.period_s,
+            "link_joints": list(monitor.params.link_joints),
+            "link_rows": list(monitor.params.link_rows),
+            "task_rows": list(monitor.params.task_rows),
+            "task_point_m": list(monitor.params.task_point_m),
+            "scale": monitor.params.scale,
+            "shape_index_dimensions": monitor.params.shape_index_dimensions,
+        },
+    }
+
+
+# ---------------------------------------------------------------- statistics
+def _stats(values: np.ndarray) -> dict | None:
+    if len(values) == 0:
+        return None
+    return {"mean": float(np.mean(values)), "min": float(np.min(values)), "max": float(np.max(values))}
+
+
+def gain_statistics(run: dict, transient_steps: int) -> dict:
+    """The gains.json entry of one run (see the module docstring)."""
+    t, drm, names = run["t"], run["drm"], run["names"]
+    exchange_count = run["exchange_count"]
+    drmsi = drm[:, names.index("drmsi")] if len(t) else np.zeros(0)
+    rmsi = drm[:, names.index("rmsi")] if len(t) else np.zeros(0)
+    starts = np.flatnonzero(np.diff(exchange_count) > 0) + 1
+    removed = len(starts) >= transient_steps and transient_steps > 0
+    first = int(starts[transient_steps - 1]) if removed else 0
+    if transient_steps == 0:
+        removed = True
+    after = slice(first, len(t))
+    # Steps after the transient: between successive exchanges.
+    bounds = [b for b in starts if b >= first]
+    ranges_drmsi, ranges_rmsi = [], []
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        ranges_drmsi.append(float(np.ptp(drmsi[a:b])))
+        ranges_rmsi.append(float(np.ptp(rmsi[a:b])))
+    lengths = run["step_lengths_m"]
+    return {
+        "kp": run["kp"],
+        "fell": run["fell"],
+        "fell_at_s": run["fell_at_s"],
+        "fall_reason": run["fall_reason"],
+        "failure": run["failure"],
+        "duration_s": run["duration_s"],
+        "steps": run["steps"],
+        "mean_step_length_m": float(np.mean(lengths)) if lengths else None,
+        "mean_speed_kmh": run["mean_speed_kmh"],
+        "transient_removed": bool(removed),
+        "transient_end_s": float(t[first]) if len(t) else None,
+        "samples_after_transient": int(len(t) - first),
+        "drmsi": _stats(drmsi[after]),
+        "rmsi": _stats(rmsi[after]),
+        "drmsi_mean_step_range": float(np.mean(ranges_drmsi)) if ranges_drmsi else None,
+        "rmsi_mean_step_range": float(np.mean(ranges_rmsi)) if ranges_rmsi else None,
+        "steps_in_step_ranges": len(ranges_drmsi),
+        "mean_waist_height_m": float(np.mean(run["waist_z"][after])) if len(t) > first else None,
+        "wall_s": run["wall_s"],
+    }
+
+
+# ---------------------------------------------------------------- figures
+def _time_series_figure(path: Path, runs: list[dict], index_name: str, title: str, window) -> None:
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(9, 4))
+    for run in runs:
+        t = run["t"]
+        if len(t) == 0:
+            continue
+        values = run["drm"][:, run["names"].index(index_name)]
+        mask = (t >= window[0]) & (t <= window[1])
+        label = f"{run['name']} Kp = diag{[int(k) if float(k).is_integer() else k for k in run['kp']]}"
+        ax.plot(t[mask], values[mask], lw=0.8, color=GAIN_COLORS.get(run["name"]), label=label)
+    ax.set_xlim(*window)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(f"{index_name.upper()} (singular values x100)")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def _zoom_window(duration_s: float) -> tuple[float, float]:
+    lo, hi = ZOOM_CENTRE_S - ZOOM_HALF_WIDTH_S, ZOOM_CENTRE_S + ZOOM_HALF_WIDTH_S
+    if duration_s >= hi:
+        return lo, hi
+    return max(0.0, duration_s - 2 * ZOOM_HALF_WIDTH_S), max(duration_s, 1e-3)
+
+
+def _snapshot_figure(path: Path, run: dict, letter: str) -> None:
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Polygon
+
+    snapshots = run["snapshots"]
+    fig, axes = plt.subplots(1, max(len(snapshots), 1), figsize=(5 * max(len(snapshots), 1), 6))
+    axes = np.atleast_1d(axes)
+    scale, max_r = run["meters_per_unit"], run["max_radius_m"]
+    for ax, snap in zip(axes, snapshots):
+        for kind, xy in snap["lines"]:
+            part, _, side = kind.partition(".")
+            swing = part in ("leg", "foot") and side != snap["support_side"]
+            ax.plot(xy[:, 0], xy[:, 1], "-", color="0.6" if swing else "0.15", lw=2.0 if "leg" in kind else 1.5)
+        for e in snap["ellipsoids"]:
+            c = np.asarray(e["centre_xz"])
+            r = np.minimum(np.asarray(e["radii"]) * scale, max_r)
+            u = np.asarray(e["axes_xz"])
+            if e["dimension"] >= 2:
+                angle = np.linspace(0, 2 * np.pi, 60)
+                pts = c + np.outer(np.cos(angle), r[0] * u[:, 0]) + np.outer(np.sin(angle), r[1] * u[:, 1])
+                ax.add_patch(Polygon(pts, closed=True, facecolor=(0.9, 0.1, 0.1, 0.35), edgecolor="tab:red"))
+            elif e["dimension"] == 1:
+                ends = np.array([c - r[0] * u[:, 0], c + r[0] * u[:, 0]])
+                ax.plot(ends[:, 0], ends[:, 1], "-", color="tab:red", lw=2.5)
+            ax.plot(*c, "o", color="tab:red", ms=3)
+            ax.annotate(f"{e['label'].replace('support_', '')} ({e['dimension']}-D)", c, fontsize=6,
+                        xytext=(4, 4), textcoords="offset points")
+        ax.set_aspect("equal")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("z [m]")
+        ax.set_title(f"t = {snap['time']:.2f} s, {snap['phase']}\n"
+                     f"support {snap['support_side']}, DRMSI {snap['drmsi']:.0f}", fontsize=9)
+        ax.grid(alpha=0.3)
+    if not snapshots:
+        axes[0].text(0.5, 0.5, "no samples", ha="center", transform=axes[0].transAxes)
+    fig.suptitle(f"Fig. 13({letter}) {run['name']}: DRM ellipsoids at the joints "
+                 f"(drawn {scale:g} m per unit; support leg dark)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def write_outputs(folder: Path, runs: list[dict], *, duration_s: float, transient_steps: int) -> dict:
+    """gains.json, the figures and the npz logs into ``folder``; returns the JSON dict."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    files = {}
+    until = (0.0, min(PLOT_UNTIL_S, max(duration_s, 1e-3)))
+    zoom = _zoom_window(duration_s)
+    _time_series_figure(folder / FIGURE_FILES["fig14"], runs, "drmsi", "DRMSI along the walk (paper Fig. 14)", until)
+    _time_series_figure(folder / FIGURE_FILES["fig15"], runs, "rmsi", "RMSI along the walk (paper Fig. 15)", until)
+    _time_series_figure(folder / FIGURE_FILES["fig16"], runs, "drmsi",
+                        f"DRMSI, {zoom[0]:.1f} to {zoom[1]:.1f} s (paper Fig. 16)", zoom)
+    _time_series_figure(folder / FIGURE_FILES["fig17"], runs, "rmsi",
+                        f"RMSI, {zoom[0]:.1f} to {zoom[1]:.1f} s (paper Fig. 17)", zoom)
+    files.update(FIGURE_FILES)
+    for letter, run in zip(_FIG13_LETTERS, runs):
+        name = f"fig13{letter}_{run['name']}.png"
+        _snapshot_figure(folder / name, run, letter)
+        files[f"fig13{letter}"] = name
+        np.savez_compressed(folder / f"drm_{run['name']}.npz", t=run["t"], drm_vector=run["drm"],
+                            drm_vector_names=np.array(run["names"]), gait_vector=run["gait"],
+                            waist_z=run["waist_z"])
+    summary = {
+        "duration_s": duration_s,
+        "transient": {"steps": transient_steps,
+                      "definition": "statistics after the transient_steps-th leg exchange; "
+                                    "per-step range = max - min between successive exchanges"},
+        "monitor": runs[0]["monitor_params"] if runs else None,
+        "figures": files,
+        "gains": {run["name"]: gain_statistics(run, transient_steps) for run in runs},
+    }
+    (folder / "gains.json").write_text(json.dumps(summary, indent=2) + "\n")
+    return summary
+
+
+# ---------------------------------------------------------------- command line
+def _parser() -> OneLineArgumentParser:
+    parser = OneLineArgumentParser(
+        prog="vls-gains",
+        description="DRM along the walk for the paper's high, middle and low gains (Figs. 13-17).")
+    parser.add_argument("--duration", type=float, required=True, help="simulated time per gain [s]")
+    parser.add_argument("--out", required=True, help="output folder")
+    parser.add_argument("--force", action="store_true", help="replace an existing output folder")
+    parser.add_argument("--jobs", type=int, default=None,
+                        help="parallel processes (default: min(3, CPU count))")
+    parser.add_argument("--transient-steps", type=int, default=5,
+                        help="leg exchanges removed as the transient before statistics (default 5)")
+    parser.add_argument("--scenarios", default=",".join(GAIN_SCENARIOS),
+                        help="comma-separated scenario names (default: high_gain,middle_gain,low_gain)")
+    return parser
+
+
+def _check_args(args) -> list[str]:
+    from diagrams.scenario import load_scenario
+
+    if not (math.isfinite(args.duration) and args.duration > 0):
+        raise ValueError(f"--duration must be a positive number of seconds, got {args.duration:g}")
+    if args.jobs is not None and args.jobs < 1:
+        raise ValueError(f"--jobs must be >= 1, got {args.jobs}")
+    if args.transient_steps < 0:
+        raise ValueError(f"--transient-steps must be >= 0, got {args.transient_steps}")
+    names = [n.strip() for n in args.scenarios.split(",") if n.strip()]
+    if not names:
+        raise ValueError("--scenarios names no scenario")
+    if len(set(names)) != len(names):
+        raise ValueError(f"--scenarios repeats a name: {args.scenarios}")
+    for name in names:
+        load_scenario(name)  # ScenarioError names the file and key
+    check_output_dir(args.out, force=args.force)
+    return names
+
+
+def main(argv=None) -> int:
+    args = _parser().parse_args(argv)
+    from diagrams.scenario import ScenarioError
+
+    try:
+        names = _check_args(args)
+    except (ValueError, ScenarioError, OutputDirError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    jobs = args.jobs if args.jobs is not None else min(3, os.cpu_count() or 1)
+    jobs = min(jobs, len(names))
+    print(f"vls-gains: {', '.join(names)} for {args.duration:g} s each, {jobs} process(es)", flush=True)
+    wall0 = time.perf_counter()
+    runs = {}
+    context = multiprocessing.get_context("spawn")
+    with concurrent.futures.ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
+        futures = {pool.submit(run_gain, name, args.duration): name for name in names}
+        for future in concurrent.futures.as_completed(futures):
+            name = futures[future]
+            run = future.result()
+            runs[name] = run
+            outcome = (f"fell at {run['fell_at_s']:.2f} s" if run["fell"]
+                       else f"FAILED at {run['duration_s']:.2f} s ({run['failure']})" if run["failure"]
+                       else f"walked {run['duration_s']:.2f} s")
+            print(f"  {name}: {outcome}, {run['steps']} steps, wall {run['wall_s']:.1f} s", flush=True)
+    ordered = [runs[name] for name in names]
+    with staged_output_dir(args.out, force=args.force) as stage:
+        summary = write_outputs(stage, ordered, duration_s=args.duration, transient_steps=args.transient_steps)
+    for name, entry in summary["gains"].items():
+        d = entry["drmsi"] or {}
+        r = entry["rmsi"] or {}
+        print(f"  {name}: DRMSI mean {d.get('mean', float('nan')):.1f} "
+              f"[{d.get('min', float('nan')):.1f}, {d.get('max', float('nan')):.1f}], "
+              f"RMSI mean {r.get('mean', float('nan')):.2f}, waist {entry['mean_waist_height_m'] or float('nan'):.3f} m")
+    print(f"wrote {args.out} in {time.perf_counter() - wall0:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,317 @@
+"""Typed walking scenario: every parameter of a Visual Lifting walk, loaded from YAML.
+
+The pattern is Drake's ``examples/hardware_sim``: a dataclass with a comment
+on every field, read with :func:`pydrake.common.yaml.yaml_load_typed`, so that
+an unknown key or a value of the wrong type is an error that names the key.
+Values that the YAML loader cannot judge (a negative gain, an unknown enum
+string) are checked by :func:`validate_scenario`, again naming the key.
+
+Scenario files live in ``diagrams/scenarios/``; :func:`load_scenario` takes a
+bare name (``"default"``, ``"paper_exact"``, ...) or a path to a YAML file.
+
+Units: SI throughout (m, s, rad, N, N·m, kg).
+"""
+
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import typing
+
+from pydrake.common.yaml import yaml_dump_typed, yaml_load, yaml_load_typed
+
+from systems.vls_controller import (
+    CONTROLLER_MODES, DESIRED_HEAD_RULES, HIP_FEEDFORWARD_DIRECTIONS, VlsControllerConfig)
+
+SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
+
+class ScenarioError(ValueError):
+    """A scenario file or value is invalid; the message names the key."""
+
+
+@dataclass
+class TargetConfig:
+    """The fixed target object Sigma_R that the head camera measures (eq. 30)."""
+
+    # Position of the target frame origin in the world, p_WR [m]. The robot
+    # walks along +x towards it; it only needs to be visible, not reachable.
+    position_m: list[float] = field(default_factory=lambda: [6.0, 0.0, 1.55])
+    # Orientation of the target frame in the world as roll, pitch, yaw [rad].
+    # World-aligned by default, so that the pose error expressed in the target
+    # frame is also expressed in world axes (see systems/vls_controller.py).
+    rpy_rad: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    # Edge length of the visible cube drawn at the target [m] (no collision).
+    size_m: float = 0.15
+
+
+@dataclass
+class PoseSensorConfig:
+    """Options of the head pose sensor (systems/pose_sensor.py).
+
+    All off by default: the paper measures the true H_T_R exactly.
+    """
+
+    # Sample period [s]; 0 = exact and continuous (direct feedthrough from the
+    # plant's body poses). With a period > 0 the sensor holds each sample.
+    sample_period_s: float = 0.0
+    # Measurement latency [s]: a whole number of sample periods (needs
+    # sample_period_s > 0 when > 0).
+    latency_s: float = 0.0
+    # Standard deviation of Gaussian noise on the measured position p_HR, per
+    # axis of the head frame [m].
+    position_noise_std_m: float = 0.0
+    # Standard deviation of Gaussian noise on the measured orientation, per
+    # component of a rotation vector applied in the head frame [rad].
+    angle_noise_std_rad: float = 0.0
+    # Probability that a sample is lost; the sensor then repeats the last good
+    # measurement (frame hold). In [0, 1).
+    drop_probability: float = 0.0
+    # Seed of the noise and drop streams (sample k uses the stream (seed, k),
+    # so a run is deterministic given the seed).
+    seed: int = 0
+
+
+@dataclass
+class InitialConditionConfig:
+    """Initial posture and velocity of the humanoid."""
+
+    # Knee flexion of both legs at t = 0 [rad] (0 = straight, held by the knee
+    # limit).
+    knee_flexion_rad: float = 0.0
+    # Half the angle between the legs at t = 0 [rad]: the right leg (initial
+    # support) stands this much behind vertical, the left ahead (a step
+    # stance). 0 = feet together.
+    stance_half_angle_rad: float = 0.0
+    # Forward pitch of the whole body about the feet at t = 0 [rad].
+    lean_rad: float = 0.0
+    # Initial forward velocity of the pelvis [m/s].
+    forward_speed_mps: float = 0.0
+
+
+@dataclass
+class FallConfig:
+    """When a run counts as a fall (the simulation stops there)."""
+
+    # The head (neck point) below this world height is a fall [m].
+    min_head_height_m: float = 1.0
+    # The pelvis (waist origin) below this world height is a fall [m].
+    min_pelvis_height_m: float = 0.55
+    # How often the fall monitor checks [s].
+    check_period_s: float = 0.01
+
+
+@dataclass
+class GaitConfig:
+    """Parameters passed to the gait-state system (systems/gait_state.py)."""
+
+    # Slip speed below which a foot sticks [m/s].
+    slip_speed_epsilon_mps: float = 0.01
+    # Normal force above which a contact counts [N].
+    min_normal_force_n: float = 1.0
+    # Support leg at t = 0 ("left" or "right").
+    initial_support_side: str = "right"
+    # Update period of the gait-state system [s].
+    period_s: float = 1.0e-3
+
+
+@dataclass
+class LoggingConfig:
+    """What is recorded."""
+
+    # Publish period of the state / gait / actuation / head-error loggers [s].
+    log_period_s: float = 3.0e-3
+    # Meshcat publish period for the recorded animation [s].
+    meshcat_period_s: float = 1.0 / 30.0
+
+
+@dataclass
+class Scenario:
+    """A complete walking run: plant, target, sensor, controller, gait and fall settings."""
+
+    # Short name, written to summary.json.
+    name: str = "default"
+    # One-line description of what this scenario is for.
+    description: str = ""
+    # Discrete time step of the MultibodyPlant [s] (SAP contact solver).
+    plant_time_step_s: float = 1.0e-3
+    # Discrete contact approximation of the plant ("sap" per the contracts).
+    contact_approximation: str = "sap"
+    # Coulomb friction coefficient between the soles and the ground (paper: 0.7).
+    ground_friction: float = 0.7
+    # Path to a humanoid parameters.yaml; empty = the model's own table.
+    humanoid_params_file: str = ""
+    # Fixed target object (eq. 30, Sigma_R).
+    target: TargetConfig = field(default_factory=TargetConfig)
+    # Head pose sensor options (all off = the paper's exact measurement).
+    pose_sensor: PoseSensorConfig = field(default_factory=PoseSensorConfig)
+    # Visual Lifting Stabilization controller.
+    controller: VlsControllerConfig = field(default_factory=VlsControllerConfig)
+    # Initial posture.
+    initial: InitialConditionConfig = field(default_factory=InitialConditionConfig)
+    # Gait-state classifier parameters.
+    gait: GaitConfig = field(default_factory=GaitConfig)
+    # Fall detection.
+    fall: FallConfig = field(default_factory=FallConfig)
+    # Logging.
+    logging: LoggingConfig = field(default_factory=LoggingConfig)
+
+
+def _require(condition: bool, key: str, message: str) -> None:
+    if not condition:
+        raise ScenarioError(f"scenario key '{key}': {message}")
+
+
+def validate_scenario(scenario: Scenario) -> Scenario:
+    """Checks the values the typed loader cannot; raises ScenarioError naming the key."""
+    s = scenario
+    _require(s.plant_time_step_s > 0, "plant_time_step_s", "must be > 0")
+    _require(s.contact_approximation in ("sap", "similar", "lagged", "tamsi"),
+             "contact_approximation", f"unknown value '{s.contact_approximation}'")
+    _require(0 < s.ground_friction <= 1.0, "ground_friction", "must be in (0, 1]")
+    _require(len(s.target.position_m) == 3, "target.position_m", "needs 3 numbers")
+    _require(len(s.target.rpy_rad) == 3, "target.rpy_rad", "needs 3 numbers")
+    _require(s.target.size_m > 0, "target.size_m", "must be > 0")
+    p = s.pose_sensor
+    _require(p.sample_period_s >= 0, "pose_sensor.sample_period_s", "must be >= 0")
+    _require(p.latency_s >= 0, "pose_sensor.latency_s", "must be >= 0")
+    if p.latency_s > 0:
+        _require(p.sample_period_s > 0, "pose_sensor.latency_s",
+                 "needs pose_sensor.sample_period_s > 0")
+        ratio = p.latency_s / p.sample_period_s
+        _require(abs(ratio - round(ratio)) < 1e-6, "pose_sensor.latency_s",
+                 "must be a whole number of sample periods")
+    _require(p.position_noise_std_m >= 0, "pose_sensor.position_noise_std_m", "must be >= 0")
+    _require(p.angle_noise_std_rad >= 0, "pose_sensor.angle_noise_std_rad", "must be >= 0")
+    _require(0 <= p.drop_probability < 1, "pose_sensor.drop_probability", "must be in [0, 1)")
+    noisy = p.position_noise_std_m > 0 or p.angle_noise_std_rad > 0 or p.drop_probability > 0
+    if noisy:
+        _require(p.sample_period_s > 0, "pose_sensor.sample_period_s",
+                 "must be > 0 when noise or drops are on")
+    c = s.controller
+    _require(c.mode in CONTROLLER_MODES, "controller.mode",
+             f"unknown value '{c.mode}', expected one of {CONTROLLER_MODES}")
+    _require(c.control_period_s > 0, "controller.control_period_s", "must be > 0")
+    _require(len(c.kp) == 3, "controller.kp", "needs 3 numbers [pitch, x, z]")
+    for i, k in enumerate(c.kp):
+        _require(k >= 0 and math.isfinite(k), f"controller.kp[{i}]", "must be >= 0")
+    _require(c.feedforward_period_s > 0, "controller.feedforward_period_s", "must be > 0")
+    _require(c.desired_head_rule in DESIRED_HEAD_RULES, "controller.desired_head_rule",
+             f"unknown value '{c.desired_head_rule}', expected one of {DESIRED_HEAD_RULES}")
+    _require(c.hip_feedforward_positive in HIP_FEEDFORWARD_DIRECTIONS,
+             "controller.hip_feedforward_positive",
+             f"unknown value '{c.hip_feedforward_positive}', expected one of {HIP_FEEDFORWARD_DIRECTIONS}")
+    _require(c.desired_head_height_m > 0, "controller.desired_head_height_m", "must be > 0")
+    _require(0 <= c.gravity_compensation_fraction <= 1,
+             "controller.gravity_compensation_fraction", "must be in [0, 1]")
+    _require(c.posture_pd_kp >= 0, "controller.posture_pd_kp", "must be >= 0")
+    _require(c.posture_pd_kd >= 0, "controller.posture_pd_kd", "must be >= 0")
+    _require(len(c.camera_offset_m) == 3, "controller.camera_offset_m", "needs 3 numbers")
+    g = s.gait
+    _require(g.initial_support_side in ("left", "right"), "gait.initial_support_side",
+             "must be 'left' or 'right'")
+    _require(g.period_s > 0, "gait.period_s", "must be > 0")
+    _require(g.slip_speed_epsilon_mps > 0, "gait.slip_speed_epsilon_mps", "must be > 0")
+    _require(g.min_normal_force_n >= 0, "gait.min_normal_force_n", "must be >= 0")
+    _require(s.fall.check_period_s > 0, "fall.check_period_s", "must be > 0")
+    _require(s.logging.log_period_s > 0, "logging.log_period_s", "must be > 0")
+    _require(s.logging.meshcat_period_s > 0, "logging.meshcat_period_s", "must be > 0")
+    return scenario
+
+
+def scenario_path(name_or_file: str) -> Path:
+    """Resolves a scenario name (``default``) or a YAML path to an existing file."""
+    candidate = Path(name_or_file)
+    if candidate.suffix in (".yaml", ".yml") or candidate.exists():
+        if not candidate.is_file():
+            raise ScenarioError(f"scenario file '{name_or_file}' not found")
+        return candidate
+    named = SCENARIO_DIR / f"{name_or_file}.yaml"
+    if not named.is_file():
+        known = sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
+        raise ScenarioError(f"unknown scenario '{name_or_file}' (known: {', '.join(known)})")
+    return named
+
+
+def _first_line(error: Exception) -> str:
+    text = str(error).strip()
+    return text.splitlines()[0] if text else type(error).__name__
+
+
+def _type_name(schema) -> str:
+    return getattr(schema, "__name__", str(schema))
+
+
+def _check_raw(raw, schema, key: str) -> None:
+    """Walks untyped YAML against the dataclass schema, naming the first bad key.
+
+    yaml_load_typed rejects the same files, but some of its messages (a string
+    where a float is expected) do not say which key; this pass does.
+    """
+    if dataclasses.is_dataclass(schema):
+        if not isinstance(raw, dict):
+            raise ScenarioError(f"scenario key '{key or '<root>'}': expected a mapping")
+        fields = {f.name: f for f in dataclasses.fields(schema)}
+        hints = typing.get_type_hints(schema)
+        for name, value in raw.items():
+            child = f"{key}.{name}" if key else str(name)
+            if name not in fields:
+                raise ScenarioError(f"scenario key '{child}': unknown key")
+            _check_raw(value, hints[name], child)
+        return
+    origin = typing.get_origin(schema)
+    if origin is list:
+        (item,) = typing.get_args(schema)
+        if not isinstance(raw, list):
+            raise ScenarioError(f"scenario key '{key}': expected a list of {_type_name(item)}")
+        for i, value in enumerate(raw):
+            _check_raw(value, item, f"{key}[{i}]")
+        return
+    ok = {
+        float: lambda v: isinstance(v, (int, float)) and not isinstance(v, bool),
+        int: lambda v: isinstance(v, int) and not isinstance(v, bool),
+        bool: lambda v: isinstance(v, bool),
+        str: lambda v: isinstance(v, str),
+    }[schema](raw)
+    if not ok:
+        raise ScenarioError(
+            f"scenario key '{key}': expected {_type_name(schema)}, got {raw!r}")
+
+
+def _load_typed(*, data: str | None = None, filename: str | None = None) -> Scenario:
+    try:
+        raw = yaml_load(data=data) if data is not None else yaml_load(filename=filename)
+    except Exception as e:
+        raise ScenarioError(f"not valid YAML: {_first_line(e)}") from e
+    _check_raw({} if raw is None else raw, Scenario, "")
+    try:
+        if data is not None:
+            return yaml_load_typed(schema=Scenario, data=data)
+        return yaml_load_typed(schema=Scenario, filename=filename)
+    except Exception as e:  # the loader raises RuntimeError/TypeError/ValueError
+        raise ScenarioError(_first_line(e)) from e
+
+
+def load_scenario(name_or_file: str = "default") -> Scenario:
+    """Loads and validates a scenario; raises ScenarioError (one line, naming the key)."""
+    path = scenario_path(name_or_file)
+    try:
+        return validate_scenario(_load_typed(filename=str(path)))
+    except ScenarioError as e:
+        raise ScenarioError(f"{path.name}: {e}") from e
+
+
+def load_scenario_from_string(data: str) -> Scenario:
+    """Like load_scenario, from a YAML string (tests, notebooks)."""
+    return validate_scenario(_load_typed(data=data))
+
+
+def dump_scenario(scenario: Scenario) -> str:
+    """The scenario as YAML text (yaml_dump_typed), loadable by load_scenario_from_string."""
+    return yaml_dump_typed(scenario)
+
+
+def scenario_as_dict(scenario: Scenario) -> dict:
+    """Plain-dict copy, for summary.json."""
+    return dataclasses.asdict(scenario)

@@ -1,0 +1,404 @@
+"""``vls-walk``: simulate walking under Visual Lifting Stabilization and write the results.
+
+    vls-walk --scenario NAME_OR_FILE --duration S --out DIR [--meshcat] [--no-html]
+             [--quiet] [--force] [--seed N] [--time-step DT]
+
+Writes into DIR (built in a temporary sibling folder, renamed at the end):
+
+- ``summary.json``: fell, fell_at_s, fall_reason, duration_s (simulated),
+  steps, mean_step_length_m, mean_speed_kmh, state_sequence (run-length list
+  ``[label, start_s, end_s]``), cycle_fraction (all steps and after the first
+  5), the neck limit-cycle measure, wall_s, realtime_factor, the scenario;
+- ``walk.npz``: the logged time series (state, gait vector, actuation, head
+  error, torque terms, desired head, neck and feet positions);
+- PNG figures: ``neck_3d.png`` (Fig. 11, transient steps removed),
+  ``neck_views.png`` (Fig. 12: from above and from the side),
+  ``gait_timeline.png`` (Fig. 9), ``head_error_torques.png``;
+- ``walk.html``: a Meshcat static HTML animation (unless ``--no-html``).
+
+Definitions:
+
+- a *step* is a leg exchange reported by the gait-state system (t1);
+- *step length*: forward distance between the support foot origins at
+  successive exchanges (the new support foot's x minus the previous one's);
+- *mean speed*: forward displacement of the waist between the first and the
+  last exchange divided by the time between them;
+- *cycle*: a step whose run-length state sequence between its two exchanges
+  is VII, I, II, IV, VI, VI' (the paper's I -> II -> IV -> VI -> VI' -> VII -> I
+  read from one exchange into VII to the next);
+- *neck limit cycle*: Poincaré section at the exchanges. For each exchange,
+  the neck position relative to the new support foot (x, y, z) and the neck
+  velocity; the measure is the RMS distance of the last half of these points
+  from their mean (small = the neck returns to the same point each step).
+
+Exit status: 0 on success (a fall is a result, not an error), 1 when the
+simulation failed (what was logged is still written), 2 on bad input.
+"""
+
+import argparse
+import dataclasses
+import json
+import math
+import os
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+PAPER_CYCLE_STEP = ("VII", "I", "II", "IV", "VI", "VI'")
+TRANSIENT_STEPS = 20  # the paper removes 20 transient steps from Fig. 11
+
+
+class CliError(Exception):
+    """Bad command-line input (exit 2)."""
+
+
+def _parse(argv):
+    parser = argparse.ArgumentParser(
+        prog="vls-walk", description="Humanoid walking under Visual Lifting Stabilization.")
+    parser.add_argument("--scenario", default="default",
+                        help="scenario name in diagrams/scenarios/ or a YAML file (default: default)")
+    parser.add_argument("--duration", type=float, default=15.0, help="simulated time [s] (default 15)")
+    parser.add_argument("--out", required=True, help="output folder")
+    parser.add_argument("--meshcat", action="store_true",
+                        help="show the run live in a Meshcat browser tab (URL printed)")
+    parser.add_argument("--no-html", action="store_true",
+                        help="do not record the Meshcat static HTML animation")
+    parser.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    parser.add_argument("--force", action="store_true", help="replace an existing output folder")
+    parser.add_argument("--seed", type=int, default=None, help="pose sensor noise seed (overrides the scenario)")
+    parser.add_argument("--time-step", type=float, default=None,
+                        help="plant time step [s] (overrides the scenario; e.g. half of it as a check)")
+    return parser.parse_args(argv)
+
+
+# ---------------------------------------------------------------- analysis
+def run_length(labels, times):
+    """[[label, start_s, end_s], ...] of consecutive equal labels."""
+    runs = []
+    for label, t in zip(labels, times):
+        if runs and runs[-1][0] == label:
+            runs[-1][2] = float(t)
+        else:
+            runs.append([label, float(t), float(t)])
+    return runs
+
+
+def step_sequences(labels, exchange_count):
+    """Per completed step (between exchanges k and k+1): the collapsed state sequence."""
+    exchange_count = np.asarray(exchange_count)
+    boundaries = np.flatnonzero(np.diff(exchange_count) > 0) + 1
+    steps = []
+    for start, end in zip(boundaries[:-1], boundaries[1:]):
+        sequence = []
+        for label in labels[start:end]:
+            if not sequence or sequence[-1] != label:
+                sequence.append(label)
+        steps.append(tuple(sequence))
+    return steps
+
+
+def cycle_fraction(sequences, skip=0):
+    """Fraction of steps (after `skip`) whose sequence is the paper's cycle; None if none."""
+    considered = sequences[skip:]
+    if not considered:
+        return None
+    return float(np.mean([s == PAPER_CYCLE_STEP for s in considered]))
+
+
+def step_metrics(times, exchange_count, support_is_left, foot_x, waist_x):
+    """Steps, step lengths [m] and mean speed [m/s] from exchanges (see module doc)."""
+    exchange_count = np.asarray(exchange_count)
+    idx = np.flatnonzero(np.diff(exchange_count) > 0) + 1
+    steps = int(exchange_count[-1]) if len(exchange_count) else 0
+    support_x = np.array([foot_x["left" if support_is_left[i] > 0.5 else "right"][i] for i in idx])
+    lengths = np.diff(support_x) if len(support_x) > 1 else np.zeros(0)
+    speed = None
+    if len(idx) > 1 and times[idx[-1]] > times[idx[0]]:
+        speed = float((waist_x[idx[-1]] - waist_x[idx[0]]) / (times[idx[-1]] - times[idx[0]]))
+    return steps, lengths, speed, idx
+
+
+def neck_limit_cycle(neck, neck_velocity, support_foot_xy, idx):
+    """RMS spread [m or m/s mixed, reported separately] of the Poincaré points at exchanges."""
+    if len(idx) < 6:
+        return None
+    rel = neck[idx].copy()
+    rel[:, 0] -= support_foot_xy[idx, 0]
+    points = np.hstack([rel, neck_velocity[idx]])
+    half = points[len(points) // 2:]
+    spread = half - half.mean(axis=0)
+    return {
+        "section": "neck at each leg exchange, relative to the new support foot (x, z) and world y",
+        "points_used": int(len(half)),
+        "position_rms_m": float(np.sqrt(np.mean(np.sum(spread[:, :3] ** 2, axis=1)))),
+        "velocity_rms_mps": float(np.sqrt(np.mean(np.sum(spread[:, 3:] ** 2, axis=1)))),
+        "mean_position_m": half[:, :3].mean(axis=0).tolist(),
+    }
+
+
+# ---------------------------------------------------------------- figures
+def _figures(out: Path, data: dict, idx, n_transient: int, state_labels):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = data["t"]
+    neck = data["neck_W"]
+    start = idx[n_transient] if len(idx) > n_transient else 0
+    fig = plt.figure(figsize=(7, 6))
+    ax = fig.add_subplot(projection="3d")
+    ax.plot(neck[start:, 0], neck[start:, 1], neck[start:, 2], lw=0.8)
+    ax.set_xlabel("x [m]"), ax.set_ylabel("y [m]"), ax.set_zlabel("z [m]")
+    ax.set_title(f"Neck path (link 18 origin), first {min(n_transient, len(idx))} steps removed")
+    fig.tight_layout(), fig.savefig(out / "neck_3d.png", dpi=120), plt.close(fig)
+
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6))
+    a1.plot(neck[:, 0], neck[:, 1], lw=0.8)
+    a1.set_xlabel("x [m]"), a1.set_ylabel("y [m]"), a1.set_title("Neck seen from above")
+    a2.plot(neck[:, 0], neck[:, 2], lw=0.8)
+    a2.set_xlabel("x [m]"), a2.set_ylabel("z [m]"), a2.set_title("Neck seen from the side")
+    fig.tight_layout(), fig.savefig(out / "neck_views.png", dpi=120), plt.close(fig)
+
+    codes = data["gait_vector"][:, 0]
+    fig, ax = plt.subplots(figsize=(10, 4))
+    ax.step(t, codes, where="post", lw=0.8)
+    ticks = sorted(state_labels)
+    ax.set_yticks(ticks, [state_labels[c] for c in ticks])
+    ax2 = ax.twinx()
+    ax2.plot(t, data["gait_vector"][:, 1], "r-", lw=0.5, alpha=0.6)
+    ax2.set_ylabel("support is left", color="r")
+    ax.set_xlabel("t [s]"), ax.set_title("Gait state (Table 2) over time")
+    fig.tight_layout(), fig.savefig(out / "gait_timeline.png", dpi=120), plt.close(fig)
+
+    fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
+    e = data["head_error"]
+    for k, name in enumerate(("pitch [rad]", "x [m]", "z [m]")):
+        axes[0].plot(t, e[:, k], lw=0.8, label=name)
+    axes[0].legend(), axes[0].set_title("Head pose error dpsi (eq. 30, world axes)")
+    terms = data["torque_terms"]
+    for k, name in enumerate(("|tau_h|", "tau_t5", "tau_w11", "|tau_gravity|")):
+        axes[1].plot(t, terms[:, k], lw=0.8, label=name)
+    axes[1].legend(), axes[1].set_ylabel("N m"), axes[1].set_title("Torque terms")
+    u = data["actuation"]
+    for k, name in enumerate(data["actuator_names"]):
+        axes[2].plot(t, u[:, k], lw=0.5, label=name)
+    axes[2].legend(fontsize=5, ncol=4), axes[2].set_ylabel("N m"), axes[2].set_xlabel("t [s]")
+    axes[2].set_title("Actuation")
+    fig.tight_layout(), fig.savefig(out / "head_error_torques.png", dpi=120), plt.close(fig)
+
+
+# ---------------------------------------------------------------- run
+def _aligned(logger_data, t_ref):
+    """Samples logged series at the state logger's times (nearest previous)."""
+    times, values = logger_data
+    if len(times) == 0:
+        return np.zeros((len(t_ref), values.shape[0]))
+    k = np.clip(np.searchsorted(times, t_ref, side="right") - 1, 0, len(times) - 1)
+    return values[:, k].T
+
+
+def run(args) -> int:
+    from diagrams.scenario import ScenarioError, load_scenario
+
+    try:
+        scenario = load_scenario(args.scenario)
+        if args.seed is not None:
+            scenario.pose_sensor.seed = int(args.seed)
+        if args.time_step is not None:
+            if not args.time_step > 0:
+                raise CliError("--time-step must be > 0")
+            scenario.plant_time_step_s = float(args.time_step)
+        if not (args.duration > 0 and math.isfinite(args.duration)):
+            raise CliError("--duration must be a positive number of seconds")
+    except ScenarioError as e:
+        raise CliError(str(e)) from None
+    out = Path(args.out)
+    if out.exists() and not args.force:
+        raise CliError(f"output folder '{out}' exists (use --force to replace it)")
+    if out.exists() and not out.is_dir():
+        raise CliError(f"output path '{out}' is not a folder")
+
+    # Heavy imports after argument checks (fast errors).
+    from pydrake.geometry import Meshcat, StartMeshcat
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import EventStatus
+
+    from diagrams.walking import build_walking_diagram
+    from systems.gait_state import STATE_BY_CODE
+
+    def say(message):
+        if not args.quiet:
+            print(message, file=sys.stderr, flush=True)
+
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        meshcat = None
+        if args.meshcat:
+            meshcat = StartMeshcat()
+        elif not args.no_html:
+            meshcat = Meshcat()  # local, headless: only to record the static HTML
+        diagram, handles = build_walking_diagram(scenario, meshcat=meshcat)
+        plant = handles.plant
+        simulator = Simulator(diagram)
+        root = simulator.get_mutable_context()
+        handles.set_initial_state(root)
+        plant_context = plant.GetMyContextFromRoot(root)
+        head = plant.GetBodyByName("head", handles.humanoid.model_instance)
+        waist = plant.GetBodyByName("waist", handles.humanoid.model_instance)
+        fall = {"at": None, "reason": ""}
+        next_check = [0.0]
+
+        def monitor(context):
+            t = context.get_time()
+            if t < next_check[0]:
+                return EventStatus.DidNothing()
+            next_check[0] = t + scenario.fall.check_period_s
+            z_head = plant.EvalBodyPoseInWorld(plant_context, head).translation()[2]
+            z_waist = plant.EvalBodyPoseInWorld(plant_context, waist).translation()[2]
+            reason = ""
+            if z_head < scenario.fall.min_head_height_m:
+                reason = f"head at {z_head:.3f} m < {scenario.fall.min_head_height_m} m"
+            elif z_waist < scenario.fall.min_pelvis_height_m:
+                reason = f"pelvis at {z_waist:.3f} m < {scenario.fall.min_pelvis_height_m} m"
+            if reason:
+                fall["at"], fall["reason"] = t, reason
+                return EventStatus.ReachedTermination(diagram, reason)
+            return EventStatus.DidNothing()
+
+        simulator.set_monitor(monitor)
+        visualizer = handles.meshcat_visualizer
+        if visualizer is not None and not args.no_html:
+            visualizer.StartRecording(set_transforms_while_recording=args.meshcat)
+        wall0 = time.perf_counter()
+        failure = ""
+        chunk = 1.0
+        t = 0.0
+        gait_context = handles.gait_state.GetMyContextFromRoot(root)
+        gait_port = handles.gait_state.GetOutputPort("gait_report")
+        try:
+            simulator.Initialize()
+            while t < args.duration - 1e-12:
+                t = min(t + chunk, args.duration)
+                simulator.AdvanceTo(t)
+                report = gait_port.Eval(gait_context)
+                say(f"t = {root.get_time():6.2f} / {args.duration:g} s   wall "
+                    f"{time.perf_counter() - wall0:6.1f} s   steps {report.exchange_count:3d}   "
+                    f"state {report.state}")
+                if fall["at"] is not None:  # the monitor stopped the run
+                    break
+        except Exception as e:  # the run failed: keep what was logged
+            failure = f"{type(e).__name__}: {str(e).strip().splitlines()[0] if str(e).strip() else ''}"
+        wall = time.perf_counter() - wall0
+        t_end = root.get_time()
+        if fall["at"] is not None:
+            say(f"fell at t = {fall['at']:.3f} s ({fall['reason']})")
+        if failure:
+            say(f"simulation failed at t = {t_end:.3f} s: {failure}")
+
+        # Logged data.
+        logs = {name: logger.FindLog(root) for name, logger in handles.loggers.items()}
+        state_log = logs["state"]
+        ts = state_log.sample_times()
+        x = state_log.data().T
+        data = {"t": ts, "state": x}
+        for name in ("gait_vector", "actuation", "head_error", "torque_terms", "desired_head"):
+            data[name] = _aligned((logs[name].sample_times(), logs[name].data()), ts)
+        instance = handles.humanoid.model_instance
+        scratch = plant.CreateDefaultContext()
+        feet = {side: plant.GetBodyByName(f"{side}_foot", instance) for side in ("left", "right")}
+        neck = np.zeros((len(ts), 3))
+        neck_velocity = np.zeros((len(ts), 3))
+        foot_W = {side: np.zeros((len(ts), 3)) for side in feet}
+        waist_W = np.zeros((len(ts), 3))
+        for k in range(len(ts)):
+            plant.SetPositionsAndVelocities(scratch, instance, x[k])
+            neck[k] = plant.EvalBodyPoseInWorld(scratch, head).translation()
+            neck_velocity[k] = plant.EvalBodySpatialVelocityInWorld(scratch, head).translational()
+            waist_W[k] = plant.EvalBodyPoseInWorld(scratch, waist).translation()
+            for side, body in feet.items():
+                foot_W[side][k] = plant.EvalBodyPoseInWorld(scratch, body).translation()
+        data["neck_W"] = neck
+        data["neck_velocity_W"] = neck_velocity
+        data["waist_W"] = waist_W
+        data["left_foot_W"], data["right_foot_W"] = foot_W["left"], foot_W["right"]
+        data["actuator_names"] = np.array([
+            plant.get_joint_actuator(i).name() for i in plant.GetJointActuatorIndices(instance)])
+        data["state_names"] = np.array(
+            plant.GetStateNames(instance, add_model_instance_prefix=False))
+
+        gv = data["gait_vector"]
+        labels = [STATE_BY_CODE.get(int(round(c)), "unknown") for c in gv[:, 0]]
+        exchange_count = np.round(gv[:, 3]).astype(int)
+        steps, lengths, speed, idx = step_metrics(
+            ts, exchange_count, gv[:, 1], {s: foot_W[s][:, 0] for s in feet}, waist_W[:, 0])
+        sequences = step_sequences(labels, exchange_count)
+        support_xy = np.where((gv[:, 1] > 0.5)[:, None], foot_W["left"], foot_W["right"])
+        limit_cycle = neck_limit_cycle(neck, neck_velocity, support_xy, idx)
+        n_transient = min(TRANSIENT_STEPS, max(len(idx) // 2, 0))
+        summary = {
+            "scenario": scenario.name,
+            "fell": fall["at"] is not None,
+            "fell_at_s": fall["at"],
+            "fall_reason": fall["reason"],
+            "failed": bool(failure),
+            "failure": failure,
+            "duration_s": float(t_end),
+            "requested_duration_s": float(args.duration),
+            "plant_time_step_s": scenario.plant_time_step_s,
+            "steps": steps,
+            "step_lengths_m": [float(v) for v in lengths],
+            "mean_step_length_m": float(np.mean(lengths)) if len(lengths) else None,
+            "mean_speed_kmh": None if speed is None else 3.6 * speed,
+            "state_sequence": run_length(labels, ts),
+            "step_state_sequences": [list(s) for s in sequences],
+            "cycle_fraction": cycle_fraction(sequences),
+            "cycle_fraction_after_5": cycle_fraction(sequences, skip=5),
+            "neck_limit_cycle": limit_cycle,
+            "wall_s": wall,
+            "realtime_factor": float(t_end / wall) if wall > 0 else None,
+            "scenario_parameters": dataclasses.asdict(scenario),
+        }
+        np.savez_compressed(tmp / "walk.npz", **data)
+        (tmp / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        if len(ts) > 1:
+            _figures(tmp, data, idx, n_transient, dict(STATE_BY_CODE))
+        if visualizer is not None and not args.no_html:
+            visualizer.StopRecording()
+            visualizer.PublishRecording()
+            (tmp / "walk.html").write_text(meshcat.StaticHtml())
+        if out.exists():
+            shutil.rmtree(out)
+        os.replace(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    steps_text = f"{summary['steps']} steps"
+    if summary["mean_step_length_m"] is not None:
+        steps_text += f", mean step {summary['mean_step_length_m']:.3f} m"
+    if summary["mean_speed_kmh"] is not None:
+        steps_text += f", {summary['mean_speed_kmh']:.2f} km/h"
+    outcome = (f"fell at {fall['at']:.2f} s" if fall["at"] is not None
+               else (f"FAILED at {t_end:.2f} s" if failure else f"walked {t_end:.2f} s"))
+    print(f"{outcome}; {steps_text}; wall {wall:.1f} s -> {out}")
+    if failure:
+        print(f"error: simulation failed ({failure}); partial results written to {out}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def main(argv=None) -> int:
+    args = _parse(argv)
+    try:
+        return run(args)
+    except CliError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

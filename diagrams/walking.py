@@ -1,0 +1,223 @@
+"""The walking diagram: humanoid + ground + target, pose sensor, gait state, VLS controller.
+
+One builder, :func:`build_walking_diagram`, reads top to bottom like Drake's
+hardware_sim: plant and scene graph, models, Finalize, then the systems, the
+loggers, the optional Meshcat visualizer, Build. Everything comes from a
+typed :class:`diagrams.scenario.Scenario`.
+
+Data flow::
+
+    plant.body_poses ──> pose_sensor ──X_HR──────────────┐
+    plant.contact_results, plant.state ──> gait_state ──gait_report──> vls_controller ──actuation──> plant
+    plant.state ─────────────────────────────────────────┘
+
+Extension point for the DRM monitor (helper E): it needs
+``plant.get_state_output_port()`` and ``gait_state.GetOutputPort("gait_report")``;
+both are reachable from :class:`WalkingHandles`. Add the system and its
+logger in the block marked "DRM monitor" below.
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pydrake.geometry import Box, MeshcatVisualizer, MeshcatVisualizerParams, Role
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.multibody.plant import (
+    AddMultibodyPlant, MultibodyPlantConfig)
+from pydrake.multibody.tree import PdControllerGains, SpatialInertia, UnitInertia
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+
+from diagrams.scenario import Scenario, validate_scenario
+from models.humanoid import add_ground, add_humanoid, load_humanoid_params, standing_positions
+from systems.gait_state import GaitStateParams, GaitStateSystem
+from systems.pose_sensor import HeadPoseSensor
+from systems.support_rooted import SupportRootedDynamics
+from systems.vls_controller import VlsController
+
+
+@dataclass
+class WalkingHandles:
+    """What a caller needs from the built walking diagram."""
+
+    plant: object
+    scene_graph: object
+    humanoid: object
+    target_body: object
+    pose_sensor: HeadPoseSensor
+    gait_state: GaitStateSystem
+    controller: VlsController
+    support_rooted: SupportRootedDynamics
+    # VectorLogSinks by name: "state", "gait_vector", "actuation", "head_error",
+    # "torque_terms", "desired_head".
+    loggers: dict
+    # Full plant state [q; v] at t = 0 (set by set_initial_state).
+    initial_state: np.ndarray
+    # Joint names held by Drake's PD (empty unless controller.posture_pd is used).
+    posture_pd_joints: tuple = ()
+    meshcat_visualizer: object = None
+    # Systems added later by extensions (e.g. the DRM monitor), by name.
+    extras: dict = field(default_factory=dict)
+
+    def set_initial_state(self, root_context) -> None:
+        """Writes initial_state into the plant's part of a diagram context."""
+        plant_context = self.plant.GetMyMutableContextFromRoot(root_context)
+        self.plant.SetPositionsAndVelocities(
+            plant_context, self.humanoid.model_instance, self.initial_state)
+
+
+def _initial_state(plant, humanoid, scenario: Scenario) -> np.ndarray:
+    """The scenario's initial posture: both feet on the ground, lowest sole point at z = 0."""
+    init = scenario.initial
+    context = plant.CreateDefaultContext()
+    q = standing_positions(plant, humanoid, knee=init.knee_flexion_rad)
+    plant.SetPositions(context, q)
+    instance = humanoid.model_instance
+    a = init.stance_half_angle_rad
+    support = scenario.gait.initial_support_side
+    swing = humanoid.other_side(support)
+    for side, hip_offset in ((support, +a), (swing, -a)):
+        hip = plant.GetJointByName(f"{side}_hip", instance)
+        ankle = plant.GetJointByName(f"{side}_ankle", instance)
+        hip.set_angle(context, hip.get_angle(context) + hip_offset)
+        # Keep the foot flat: hip + knee + ankle + base pitch = 0.
+        ankle.set_angle(context, ankle.get_angle(context) - hip_offset - init.lean_rad)
+    plant.GetJointByName("base_pitch", instance).set_angle(context, init.lean_rad)
+    base_z = plant.GetJointByName("base_z", instance)
+    lowest = np.inf
+    for side in ("left", "right"):
+        foot = plant.GetBodyByName(f"{side}_foot", instance)
+        p = plant.CalcPointsPositions(
+            context, foot.body_frame(),
+            np.column_stack([humanoid.p_FootHeel, humanoid.p_FootToe]), plant.world_frame())
+        lowest = min(lowest, float(p[2].min()))
+    base_z.set_translation(context, base_z.get_translation(context) - lowest)
+    plant.GetJointByName("base_x", instance).set_translation_rate(context, init.forward_speed_mps)
+    return plant.GetPositionsAndVelocities(context, instance)
+
+
+def build_walking_diagram(scenario: Scenario, *, meshcat=None):
+    """Builds the VLS walking diagram; returns (diagram, WalkingHandles).
+
+    meshcat: a pydrake.geometry.Meshcat to visualize (and record) on, or None.
+    """
+    validate_scenario(scenario)
+    builder = DiagramBuilder()
+
+    # Plant and scene graph: discrete, SAP contact.
+    plant_config = MultibodyPlantConfig(
+        time_step=scenario.plant_time_step_s,
+        discrete_contact_approximation=scenario.contact_approximation)
+    plant, scene_graph = AddMultibodyPlant(plant_config, builder)
+    plant.set_name("plant")
+
+    # Models: ground, humanoid, the fixed target object (a welded visible cube).
+    add_ground(plant, friction=scenario.ground_friction)
+    params = (load_humanoid_params(scenario.humanoid_params_file)
+              if scenario.humanoid_params_file else None)
+    humanoid = add_humanoid(plant, params)
+    target_instance = plant.AddModelInstance("vls_target")
+    target_body = plant.AddRigidBody(
+        "vls_target", target_instance,
+        SpatialInertia(1.0, np.zeros(3), UnitInertia.SolidBox(1.0, 1.0, 1.0)))
+    X_WR = RigidTransform(RollPitchYaw(scenario.target.rpy_rad), scenario.target.position_m)
+    plant.WeldFrames(plant.world_frame(), target_body.body_frame(), X_WR)
+    size = scenario.target.size_m
+    plant.RegisterVisualGeometry(target_body, RigidTransform(), Box(size, size, size),
+                                 "vls_target_visual", np.array([0.9, 0.1, 0.1, 1.0]))
+
+    # Posture PD (augmented mode, switch): Drake's implicit joint PD gains.
+    ctrl = scenario.controller
+    posture_joints = tuple(ctrl.posture_pd_joints) if ctrl.uses("posture_pd") else ()
+    for name in posture_joints:
+        joint = plant.GetJointByName(name, humanoid.model_instance)
+        actuator = plant.GetJointActuatorByName(name, humanoid.model_instance)
+        assert actuator.joint().index() == joint.index()
+        actuator.set_controller_gains(
+            PdControllerGains(p=ctrl.posture_pd_kp, d=ctrl.posture_pd_kd))
+
+    plant.Finalize()
+    initial_state = _initial_state(plant, humanoid, scenario)
+
+    if posture_joints:
+        # Desired state of the PD: the initial joint angles, zero velocity, in
+        # actuator order (entries of actuators without gains are ignored).
+        q0 = initial_state[:plant.num_positions(humanoid.model_instance)]
+        context = plant.CreateDefaultContext()
+        plant.SetPositions(context, humanoid.model_instance, q0)
+        indices = plant.GetJointActuatorIndices(humanoid.model_instance)
+        qd = [plant.get_joint_actuator(i).joint().GetOnePosition(context) for i in indices]
+        desired = builder.AddNamedSystem(
+            "posture_desired_state", ConstantVectorSource(np.concatenate([qd, np.zeros(len(qd))])))
+        builder.Connect(desired.get_output_port(),
+                        plant.get_desired_state_input_port(humanoid.model_instance))
+
+    # Pose sensor: target pose in the head camera frame (eq. 30's H_T_R).
+    sensor_config = scenario.pose_sensor
+    head_body = plant.GetBodyByName("head", humanoid.model_instance)
+    pose_sensor = builder.AddNamedSystem("pose_sensor", HeadPoseSensor(
+        head_body_index=head_body.index(), target_body_index=target_body.index(),
+        X_BH=RigidTransform(ctrl.camera_offset_m),
+        sample_period_s=sensor_config.sample_period_s, latency_s=sensor_config.latency_s,
+        position_noise_std_m=sensor_config.position_noise_std_m,
+        angle_noise_std_rad=sensor_config.angle_noise_std_rad,
+        drop_probability=sensor_config.drop_probability, seed=sensor_config.seed))
+    builder.Connect(plant.get_body_poses_output_port(), pose_sensor.GetInputPort("body_poses"))
+
+    # Gait state (Table 2): support side, t1, toe pivot.
+    gait = scenario.gait
+    gait_state = builder.AddNamedSystem("gait_state", GaitStateSystem(
+        plant, humanoid, GaitStateParams(
+            slip_speed_epsilon=gait.slip_speed_epsilon_mps,
+            min_normal_force=gait.min_normal_force_n,
+            initial_support_side=gait.initial_support_side,
+            period=gait.period_s)))
+    builder.Connect(plant.get_contact_results_output_port(),
+                    gait_state.GetInputPort("contact_results"))
+    builder.Connect(plant.get_state_output_port(), gait_state.GetInputPort("state"))
+
+    # VLS controller (eq. 30-33), 3 ms zero-order hold.
+    support_rooted = SupportRootedDynamics(plant, humanoid)
+    gait_report_model = gait_state.GetOutputPort("gait_report").Allocate().get_value()
+    controller = builder.AddNamedSystem("vls_controller", VlsController(
+        plant=plant, humanoid=humanoid, support_rooted=support_rooted, config=ctrl,
+        X_WR=X_WR, gait_report_model=gait_report_model))
+    builder.Connect(pose_sensor.GetOutputPort("X_HR"), controller.GetInputPort("X_HR"))
+    builder.Connect(gait_state.GetOutputPort("gait_report"),
+                    controller.GetInputPort("gait_report"))
+    builder.Connect(plant.get_state_output_port(), controller.GetInputPort("state"))
+    builder.Connect(controller.GetOutputPort("actuation"), plant.get_actuation_input_port())
+
+    # DRM monitor (helper E): add here, fed by plant.get_state_output_port()
+    # and gait_state.GetOutputPort("gait_report"); put it in handles.extras.
+
+    # Loggers.
+    period = scenario.logging.log_period_s
+    loggers = {}
+    for name, port in (
+            ("state", plant.get_state_output_port(humanoid.model_instance)),
+            ("gait_vector", gait_state.GetOutputPort("gait_vector")),
+            ("actuation", controller.GetOutputPort("actuation")),
+            ("head_error", controller.GetOutputPort("head_error")),
+            ("torque_terms", controller.GetOutputPort("torque_terms")),
+            ("desired_head", controller.GetOutputPort("desired_head"))):
+        logger = LogVectorOutput(port, builder, publish_period=period)
+        logger.set_name(f"{name}_logger")
+        loggers[name] = logger
+
+    # Optional Meshcat visualizer (its recording becomes the static HTML).
+    visualizer = None
+    if meshcat is not None:
+        visualizer = MeshcatVisualizer.AddToBuilder(
+            builder, scene_graph, meshcat, MeshcatVisualizerParams(
+                publish_period=scenario.logging.meshcat_period_s, role=Role.kIllustration))
+
+    diagram = builder.Build()
+    diagram.set_name("vls_walking")
+    handles = WalkingHandles(
+        plant=plant, scene_graph=scene_graph, humanoid=humanoid, target_body=target_body,
+        pose_sensor=pose_sensor, gait_state=gait_state, controller=controller,
+        support_rooted=support_rooted, loggers=loggers, initial_state=initial_state,
+        posture_pd_joints=posture_joints, meshcat_visualizer=visualizer)
+    return diagram, handles

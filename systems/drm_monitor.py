@@ -1,0 +1,701 @@
+"""DRM along the walk: a monitor system and its Meshcat drawing (paper sections 1 and 5).
+
+The paper evaluates Dynamic Reconfiguration Manipulability on the walking
+humanoid, treated as a serial manipulator rooted at the support foot whose
+"hand" is the head: the head's acceleration task (keeping its pose, in
+particular its height) is the prior task, and DRM measures how freely the
+joint torques can still accelerate the intermediate joints of the chain
+without disturbing it. :class:`DrmMonitor` does this at every sample of the
+walk; :class:`MeshcatDrmEllipsoids` draws the ellipsoids at their joints, as in
+the paper's Fig. 13, and records them into the Meshcat animation.
+
+Choices (each a field of :class:`DrmMonitorParams`)
+---------------------------------------------------
+Chain
+    Support foot -> support ankle -> support knee -> support hip (= waist
+    centre) -> lower/middle/upper body -> neck -> head, in the support-rooted
+    coordinates of :class:`systems.support_rooted.SupportRootedDynamics`:
+    q2..q18 while the support foot lies flat, q1..q18 (q1 = the toe pivot)
+    while it pivots on its toe (``gait_report.toe_pivot``). Velocities map as
+    ``v = T v_c``; the DRM library's Drake adapter
+    (:class:`systems.drm_drake.DrmEvaluator`) then uses ``M_c = T^T M T`` and
+    ``J_c = J T``. M_c is the whole robot's inertia in these coordinates (the
+    swing leg and the arms included): their torques accelerate the chain
+    through the inertial coupling, exactly as eq. 14 says.
+Task ("hand")
+    The head frame (origin = the neck, paper link 18 origin, plus the same
+    camera offset the controller uses), rows (pitch, x, z) in world axes: the
+    head's sagittal pose, the three components the VLS gain Kp acts on.
+Intermediate points (the tips of links 1..n-1 on the chain)
+    The joint origins ``{support}_ankle`` (tip of the foot / toe-pivot link),
+    ``{support}_knee`` (tip of the lower leg), ``{support}_hip`` (tip of the
+    upper leg; the waist_pitch and waist_roll joints sit at the same point,
+    the hip midpoint, so they are not repeated), ``middle_body_pitch`` (tip of
+    the lower body) and ``upper_body_pitch`` (tip of the middle body). The
+    neck is not an intermediate point: it is the task point itself, so its
+    ellipsoid is empty. ``{support}`` is replaced by the support side at every
+    sample, so an entry always means "the support leg's joint", whichever leg
+    that is; its label is ``support_ankle`` etc.
+Rows of the intermediate points
+    Translational (x, z) in the sagittal plane, world axes. With these rows:
+    while the support foot is flat the ankle does not move (rank 0, no
+    ellipsoid) and the knee can only move on a circle around the fixed ankle
+    (rank 1: its ellipsoid is a segment); while the foot pivots on its toe the
+    ankle gets a segment and the knee a 2-D ellipse (rank 2) -- the paper's
+    observation in section 5. The upper-body pitch joint, 0.41 m below the
+    neck whose position and the head's pitch are the task, gets a segment
+    (rank 1): the paper's "first and last intermediate links are segments".
+    ``("x", "y", "z")`` is allowed (3-D ellipsoids where the trunk rolls).
+Scale and weights
+    Singular values multiplied by 100 (the paper's convention,
+    :data:`systems.drm.PAPER_SCALE`) before measures, volumes and radii;
+    weights ``a_i = 1 [1/m^r_i]`` with r_i the rank of link i's matrix (eq. 26
+    generalised, see :mod:`systems.drm`). Rank tolerance
+    :data:`systems.drm.DEFAULT_RTOL` (relative).
+
+Units: Lambda_i maps a torque [N m] to an acceleration [m/s^2], so a radius is
+``100 * sigma`` in (m/s^2)/(N m); DRMM and RMM are products of such radii (RM:
+(m/s)/(rad/s) = m). Only the drawing scale turns radii into metres.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pydrake.common.value import AbstractValue
+from pydrake.geometry import Rgba, Sphere
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from systems.drm import DEFAULT_RTOL, PAPER_SCALE, unit_ball_volume
+from systems.drm_drake import ROW_INDEX, DrmEvaluator, LinkPoint
+
+__all__ = [
+    "SIDES",
+    "DEFAULT_LINK_JOINTS",
+    "DrmMonitorParams",
+    "LinkEllipsoid",
+    "DrmSample",
+    "principal_frames",
+    "shape_index_fixed_dimensions",
+    "SHAPE_INDEX_DIMENSIONS",
+    "HumanoidDrmEvaluator",
+    "DrmMonitor",
+    "MeshcatDrmEllipsoidsParams",
+    "MeshcatDrmEllipsoids",
+    "add_drm_monitor",
+    "DrmMonitorConfig",
+    "monitor_params_from_config",
+    "drawing_params_from_config",
+    "add_walk_drm_monitor",
+]
+
+SIDES = ("left", "right")
+DEFAULT_LINK_JOINTS = (
+    "{support}_ankle",
+    "{support}_knee",
+    "{support}_hip",
+    "middle_body_pitch",
+    "upper_body_pitch",
+)
+"""Joint origins whose DRM is evaluated, from the support foot up (see the module docstring)."""
+
+_TRANSLATIONAL_ROWS = {"x": 0, "y": 1, "z": 2}
+SHAPE_INDEX_DIMENSIONS = ("paper", "rank")
+
+
+@dataclass(frozen=True)
+class DrmMonitorParams:
+    """Parameters of :class:`DrmMonitor` (module docstring explains each choice).
+
+    Attributes:
+        period_s: sample period [s]; default 3 ms = the controller's period.
+        link_joints: joint names whose origins are the intermediate points;
+            ``{support}`` is replaced by the support side.
+        link_rows: Cartesian rows of the intermediate points (translational
+            names from "x", "y", "z"), world axes.
+        task_frame_body: body whose frame carries the task point ("head").
+        task_point_m: task point in that body's frame [m] (the controller's
+            camera offset; zero = the neck).
+        task_rows: rows of the task (names of systems.drm_drake.ROW_INDEX).
+        scale: singular-value multiplier (paper: 100).
+        rtol: relative rank tolerance of the DRM library.
+        jacobian_atol: chain-Jacobian entries smaller than this [m/rad or
+            rad/rad] are exact zeros spoiled by round-off and are set to zero.
+        shape_index_dimensions: the dimension d_i each point's volume V_i is
+            counted in for DRMSI / RMSI (eq. 25-26). "paper": fixed per point,
+            as eq. 26 fixes a_i: 1 (a segment, a_i = 1/m) for the first and the
+            last point, ``len(link_rows)`` (an ellipse, a_i = 1/m^2) for the
+            others; ``V_i = c_d * prod_{j<=d} (scale sigma_j)``, which is 0 when
+            the rank is below d (the paper's "the knee has no ellipsoid" while
+            the foot is flat) and goes to 0 continuously near a singularity.
+            "rank": d_i = the rank at this sample (systems.drm's default; V_i
+            jumps when a rank changes).
+    """
+
+    period_s: float = 3.0e-3
+    link_joints: tuple[str, ...] = DEFAULT_LINK_JOINTS
+    link_rows: tuple[str, ...] = ("x", "z")
+    task_frame_body: str = "head"
+    task_point_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    task_rows: tuple[str, ...] = ("pitch", "x", "z")
+    scale: float = PAPER_SCALE
+    rtol: float = DEFAULT_RTOL
+    jacobian_atol: float = 1e-12
+    shape_index_dimensions: str = "paper"
+
+    def __post_init__(self):
+        if self.shape_index_dimensions not in SHAPE_INDEX_DIMENSIONS:
+            raise ValueError(
+                f"DrmMonitorParams.shape_index_dimensions must be one of {SHAPE_INDEX_DIMENSIONS}, "
+                f"got {self.shape_index_dimensions!r}")
+        if not (self.period_s > 0 and np.isfinite(self.period_s)):
+            raise ValueError(f"DrmMonitorParams.period_s must be > 0, got {self.period_s}")
+        if len(self.link_joints) == 0:
+            raise ValueError("DrmMonitorParams.link_joints must name at least one joint")
+        if len(set(self.link_joints)) != len(self.link_joints):
+            raise ValueError(f"DrmMonitorParams.link_joints has repeated names: {self.link_joints}")
+        bad = [r for r in self.link_rows if r not in _TRANSLATIONAL_ROWS]
+        if bad or not self.link_rows or len(set(self.link_rows)) != len(self.link_rows):
+            raise ValueError(
+                f"DrmMonitorParams.link_rows must be distinct names from ('x', 'y', 'z'), got {self.link_rows}")
+        bad = [r for r in self.task_rows if r not in ROW_INDEX]
+        if bad or not self.task_rows:
+            raise ValueError(f"DrmMonitorParams.task_rows: unknown row(s) {bad}; choose from {sorted(ROW_INDEX)}")
+        if len(tuple(self.task_point_m)) != 3:
+            raise ValueError(f"DrmMonitorParams.task_point_m needs 3 numbers, got {self.task_point_m}")
+        if not self.scale > 0:
+            raise ValueError(f"DrmMonitorParams.scale must be > 0, got {self.scale}")
+
+    def nominal_dimensions(self) -> np.ndarray | None:
+        """d_i of the shape index ("paper"), or None ("rank": each sample's rank)."""
+        if self.shape_index_dimensions == "rank":
+            return None
+        d = np.full(len(self.link_joints), len(self.link_rows), dtype=int)
+        d[0] = 1
+        d[-1] = 1
+        return d
+
+    @property
+    def link_labels(self) -> tuple[str, ...]:
+        """Side-independent labels of the intermediate points (``support_knee``, ...)."""
+        return tuple(name.replace("{support}", "support") for name in self.link_joints)
+
+
+@dataclass(frozen=True)
+class LinkEllipsoid:
+    """One ellipsoid at one intermediate point, in the world frame.
+
+    Attributes:
+        label: side-independent label (``support_knee``).
+        joint_name: the model joint whose origin is the centre (``right_knee``).
+        p_WC: centre (the joint origin) in world [m], shape (3,).
+        R_WE: 3x3 rotation whose columns are the principal axes in world; the
+            first ``dimension`` columns span the ellipsoid, the others complete
+            a right-handed frame.
+        radii: (3,) scaled semi-axis lengths (``scale * sigma``), zero beyond
+            ``dimension`` [(m/s^2)/(N m) for DRM, m/rad for RM].
+        dimension: rank of the link's matrix (0 = a point, 1 = a segment,
+            2 = an ellipse, 3 = an ellipsoid).
+    """
+
+    label: str
+    joint_name: str
+    p_WC: np.ndarray
+    R_WE: np.ndarray
+    radii: np.ndarray
+    dimension: int
+
+
+@dataclass(frozen=True)
+class DrmSample:
+    """Everything the monitor computed at one sample (its abstract state).
+
+    Per-link arrays follow ``DrmMonitorParams.link_joints`` (L points).
+
+    Attributes:
+        time: sample time [s].
+        support_side, toe_pivot: the chain used (from the gait report).
+        coordinate_names: the chain coordinates (q1 = "toe_pivot" first when
+            toe_pivot, then the 17 joints in paper order q2..q18).
+        labels, joint_names: (L,) side-independent labels and model joint names.
+        drmsi, rmsi: shape indices (eq. 25, scaled units).
+        drmm, rmm: (L,) DRMM (eq. 22) and RMM of each point (scaled units).
+        drm_rank, rm_rank: (L,) dimensions of the ellipsoids.
+        dynamic_manipulability: Yoshikawa measure of the head task (scaled).
+        p_WC: (L, 3) joint origins in world [m].
+        drm_R_WE, rm_R_WE: (L, 3, 3) principal axes in world (columns; the
+            first ``rank`` span the ellipsoid).
+        drm_radii, rm_radii: (L, 3) scaled semi-axes, zero beyond the rank.
+    """
+
+    time: float
+    support_side: str
+    toe_pivot: bool
+    coordinate_names: tuple[str, ...]
+    labels: tuple[str, ...]
+    joint_names: tuple[str, ...]
+    drmsi: float
+    rmsi: float
+    drmm: np.ndarray
+    rmm: np.ndarray
+    drm_rank: np.ndarray
+    rm_rank: np.ndarray
+    dynamic_manipulability: float
+    p_WC: np.ndarray
+    drm_R_WE: np.ndarray
+    drm_radii: np.ndarray
+    rm_R_WE: np.ndarray
+    rm_radii: np.ndarray
+
+    def _ellipsoids(self, R_WE, radii, rank) -> tuple[LinkEllipsoid, ...]:
+        return tuple(
+            LinkEllipsoid(label=self.labels[k], joint_name=self.joint_names[k],
+                          p_WC=self.p_WC[k], R_WE=R_WE[k], radii=radii[k], dimension=int(rank[k]))
+            for k in range(len(self.labels)))
+
+    @property
+    def drm_ellipsoids(self) -> tuple[LinkEllipsoid, ...]:
+        """The DRM ellipsoid of every intermediate point (eq. 17-19)."""
+        return self._ellipsoids(self.drm_R_WE, self.drm_radii, self.drm_rank)
+
+    @property
+    def rm_ellipsoids(self) -> tuple[LinkEllipsoid, ...]:
+        """The kinematic RM ellipsoid of every intermediate point."""
+        return self._ellipsoids(self.rm_R_WE, self.rm_radii, self.rm_rank)
+
+    def vector(self) -> np.ndarray:
+        """The ``drm_vector`` layout (see :meth:`DrmMonitor.vector_names`)."""
+        return np.concatenate([
+            [self.drmsi, self.rmsi],
+            self.drmm, self.rmm,
+            self.drm_rank.astype(float), self.rm_rank.astype(float),
+            [self.dynamic_manipulability, 1.0 if self.toe_pivot else 0.0,
+             1.0 if self.support_side == "left" else 0.0],
+        ])
+
+
+def principal_frames(axes_W: np.ndarray) -> np.ndarray:
+    """Right-handed rotations (L, 3, 3) whose leading columns are ``axes_W``.
+
+    ``axes_W`` (L, 3, p), p = 1..3, has orthonormal columns (the SVD's U
+    embedded in world). Missing columns are completed by cross products.
+    """
+    L, _, p = axes_W.shape
+    R = np.zeros((L, 3, 3))
+    R[:, :, :p] = axes_W
+    if p == 1:
+        a = axes_W[:, :, 0]
+        # Any unit vector perpendicular to a: cross with the world axis least aligned with it.
+        helper = np.eye(3)[np.argmin(np.abs(a), axis=1)]
+        b = np.cross(a, helper)
+        R[:, :, 1] = b / np.linalg.norm(b, axis=1, keepdims=True)
+        p = 2
+    if p == 2:
+        R[:, :, 2] = np.cross(R[:, :, 0], R[:, :, 1])
+    else:
+        flip = np.linalg.det(R) < 0
+        R[flip, :, 2] *= -1.0
+    return R
+
+
+def shape_index_fixed_dimensions(ellipsoids, dimensions) -> float:
+    """``W = sum_i a_i V_i`` with fixed dimensions d_i (eq. 25-26, a_i = 1 [1/m^d_i]).
+
+    ``V_i = c_{d_i} prod_{j=1..d_i} (scale sigma_ij)`` over the d_i largest
+    singular values, 0 when rank_i < d_i (the ellipsoid has collapsed below
+    its nominal dimension), for the links on the last axis of ``ellipsoids``
+    (a systems.drm.Ellipsoid stack).
+    """
+    d = np.asarray(dimensions, dtype=int)
+    sigma = ellipsoids.scale * ellipsoids.singular_values  # (L, k)
+    k = sigma.shape[-1]
+    use = np.arange(k)[None, :] < d[:, None]
+    product = np.where(use, sigma, 1.0).prod(axis=-1)
+    volume = np.where(ellipsoids.rank >= d, unit_ball_volume(d) * product, 0.0)
+    return float(np.sum(volume))
+
+
+class HumanoidDrmEvaluator:
+    """DRM / RM of the support-rooted humanoid at one configuration (no System).
+
+    Used by :class:`DrmMonitor` at every sample, and directly by scripts that
+    re-evaluate logged states (``vls-gains`` snapshots).
+
+    Args:
+        plant: the finalized MultibodyPlant holding the humanoid.
+        humanoid: the models.humanoid.HumanoidModel.
+        support_rooted: a systems.support_rooted.SupportRootedDynamics of it.
+        params: DrmMonitorParams.
+    """
+
+    def __init__(self, plant, humanoid, support_rooted, params: DrmMonitorParams | None = None):
+        self._plant = plant
+        self._humanoid = humanoid
+        self._support_rooted = support_rooted
+        self._params = DrmMonitorParams() if params is None else params
+        p = self._params
+        instance = humanoid.model_instance
+        task_body = plant.GetBodyByName(p.task_frame_body, instance)
+        task = LinkPoint(task_body.body_frame(), np.asarray(p.task_point_m, dtype=float), "task")
+        self._joint_names = {}
+        self._evaluators = {}
+        self._link_frames = {}
+        for side in SIDES:
+            names = tuple(name.replace("{support}", side) for name in p.link_joints)
+            links = []
+            for name in names:
+                if not plant.HasJointNamed(name, instance):
+                    raise ValueError(f"DRM monitor: the humanoid has no joint named '{name}'")
+                joint = plant.GetJointByName(name, instance)
+                # A revolute joint's origin is the same point in its parent and child frames.
+                links.append(LinkPoint(joint.frame_on_child(), np.zeros(3), name))
+            self._joint_names[side] = names
+            self._link_frames[side] = [link.frame for link in links]
+            self._evaluators[side] = DrmEvaluator(
+                plant, task=task, links=links, rows=p.task_rows, link_rows=p.link_rows,
+                scale=p.scale, rtol=p.rtol)
+        self._dims = p.nominal_dimensions()
+        # Embeds the link rows into world 3-vectors: E (3 x p).
+        self._E = np.zeros((3, len(p.link_rows)))
+        for j, row in enumerate(p.link_rows):
+            self._E[_TRANSLATIONAL_ROWS[row], j] = 1.0
+
+    @property
+    def params(self) -> DrmMonitorParams:
+        return self._params
+
+    @property
+    def num_links(self) -> int:
+        return len(self._params.link_joints)
+
+    def joint_names(self, support_side: str) -> tuple[str, ...]:
+        """Model joint names of the intermediate points with this support side."""
+        return self._joint_names[support_side]
+
+    def CalcMatrices(self, plant_context, support_side: str, toe_pivot: bool):
+        """(chain, DrmMatrices) of the support-rooted chain: M_c = T^T M T,
+        task and link Jacobians J T, with entries below ``jacobian_atol``
+        set to zero (exact structural zeros come out of the elimination of the
+        base at round-off level, ~1e-17, and would otherwise count as a
+        rank -- e.g. the support ankle of a flat foot, which cannot move)."""
+        if support_side not in SIDES:
+            raise ValueError(f"support_side must be 'left' or 'right', got {support_side!r}")
+        chain = self._support_rooted.Calc(plant_context, support_side, bool(toe_pivot))
+        mats = self._evaluators[support_side].CalcMatrices(plant_context, T=np.asarray(chain.T))
+        atol = self._params.jacobian_atol
+        J_task = np.where(np.abs(mats.J_task) < atol, 0.0, mats.J_task)
+        J_links = np.where(np.abs(mats.J_links) < atol, 0.0, mats.J_links)
+        return chain, dataclasses.replace(mats, J_task=J_task, J_links=J_links)
+
+    def Evaluate(self, plant_context, support_side: str, toe_pivot: bool, time: float = 0.0) -> DrmSample:
+        """All indices at the configuration held in ``plant_context``."""
+        chain, mats = self.CalcMatrices(plant_context, support_side, toe_pivot)
+        result = self._evaluators[support_side].Evaluate(mats)
+        world = self._plant.world_frame()
+        p_WC = np.array([self._plant.CalcPointsPositions(plant_context, frame, np.zeros(3), world)[:, 0]
+                         for frame in self._link_frames[support_side]])
+        L = self.num_links
+
+        def frames_and_radii(ellipsoid):
+            R = principal_frames(self._E[None, :, :] @ ellipsoid.axes)
+            radii = np.zeros((L, 3))
+            k = min(3, ellipsoid.radii.shape[-1])
+            radii[:, :k] = ellipsoid.radii[:, :k]
+            return R, radii
+
+        drm_R, drm_radii = frames_and_radii(result.drm)
+        rm_R, rm_radii = frames_and_radii(result.rm)
+        if self._dims is None:
+            drmsi, rmsi = float(result.drmsi), float(result.rmsi)
+        else:
+            drmsi = shape_index_fixed_dimensions(result.drm, self._dims)
+            rmsi = shape_index_fixed_dimensions(result.rm, self._dims)
+        return DrmSample(
+            time=float(time),
+            support_side=support_side,
+            toe_pivot=bool(toe_pivot),
+            coordinate_names=tuple(chain.coordinate_names),
+            labels=self._params.link_labels,
+            joint_names=self._joint_names[support_side],
+            drmsi=drmsi,
+            rmsi=rmsi,
+            drmm=np.asarray(result.drm.measure, dtype=float),
+            rmm=np.asarray(result.rm.measure, dtype=float),
+            drm_rank=np.asarray(result.drm.rank, dtype=int),
+            rm_rank=np.asarray(result.rm.rank, dtype=int),
+            dynamic_manipulability=float(result.dynamic_manipulability),
+            p_WC=p_WC,
+            drm_R_WE=drm_R, drm_radii=drm_radii,
+            rm_R_WE=rm_R, rm_radii=rm_radii,
+        )
+
+
+class DrmMonitor(LeafSystem):
+    """Samples DRM and RM along the support-rooted chain of the walking humanoid.
+
+    Input ports:
+      - ``state``: plant state [q; v] (q in m and rad; only q enters DRM).
+      - ``gait_report``: abstract GaitReport (systems.gait_state): the support
+        side and whether the support foot pivots on its toe (``toe_pivot``)
+        choose the chain (q2..q18 or q1..q18).
+
+    Output ports (held between samples):
+      - ``drm_vector``: vector of :meth:`vector_names`, in this order:
+        DRMSI, RMSI (eq. 25; scaled units, see module docstring);
+        DRMM of each intermediate point (eq. 22), RMM of each;
+        rank (ellipsoid dimension) of each DRM matrix, of each RM matrix;
+        Yoshikawa dynamic manipulability of the head task (scaled);
+        toe_pivot (0/1); support_is_left (0/1).
+        Points in ``params.link_joints`` order (default: support ankle, knee,
+        hip, middle_body_pitch, upper_body_pitch).
+      - ``drm_ellipsoids``: abstract :class:`DrmSample` (``drm_ellipsoids`` and
+        ``rm_ellipsoids``: per point the centre in world [m], principal axes,
+        scaled radii and dimension), for drawing.
+
+    State: an abstract DrmSample, recomputed by a periodic unrestricted update
+    every ``params.period_s`` (and at initialization, so outputs are valid at
+    t = 0).
+
+    The system keeps a scratch plant context for kinematics; the positions
+    and velocities are copied in from ``state`` at every sample, so nothing
+    persists in it between samples.
+    """
+
+    def __init__(self, *, plant, humanoid, support_rooted, gait_report_model,
+                 params: DrmMonitorParams | None = None):
+        super().__init__()
+        self._params = DrmMonitorParams() if params is None else params
+        self._plant = plant
+        self._evaluator = HumanoidDrmEvaluator(plant, humanoid, support_rooted, self._params)
+        self._plant_context = plant.CreateDefaultContext()
+        self._state_input = self.DeclareVectorInputPort(
+            name="state", size=plant.num_multibody_states())
+        self._gait_report_input = self.DeclareAbstractInputPort(
+            name="gait_report", model_value=AbstractValue.Make(gait_report_model))
+        # Model value: evaluate at the plant's default configuration, right support, flat.
+        model_sample = self._evaluator.Evaluate(self._plant_context, "right", False)
+        self._sample_state = self.DeclareAbstractState(AbstractValue.Make(model_sample))
+        self.DeclareInitializationUnrestrictedUpdateEvent(self._Update)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(
+            period_sec=self._params.period_s, offset_sec=0.0, update=self._Update)
+        self._names = self._vector_names()
+        self._drm_vector_output = self.DeclareVectorOutputPort(
+            name="drm_vector", size=len(self._names), calc=self._CalcVector,
+            prerequisites_of_calc={self.abstract_state_ticket(self._sample_state)})
+        self._drm_ellipsoids_output = self.DeclareStateOutputPort(
+            "drm_ellipsoids", self._sample_state)
+
+    @property
+    def params(self) -> DrmMonitorParams:
+        return self._params
+
+    @property
+    def evaluator(self) -> HumanoidDrmEvaluator:
+        return self._evaluator
+
+    def _vector_names(self) -> tuple[str, ...]:
+        labels = self._params.link_labels
+        return (("drmsi", "rmsi")
+                + tuple(f"drmm.{l}" for l in labels) + tuple(f"rmm.{l}" for l in labels)
+                + tuple(f"drm_rank.{l}" for l in labels) + tuple(f"rm_rank.{l}" for l in labels)
+                + ("dynamic_manipulability", "toe_pivot", "support_is_left"))
+
+    def vector_names(self) -> tuple[str, ...]:
+        """Names of the ``drm_vector`` entries, in order."""
+        return self._names
+
+    def vector_index(self, name: str) -> int:
+        """Index of one ``drm_vector`` entry by name (e.g. ``"drm_rank.support_knee"``)."""
+        return self._names.index(name)
+
+    def _Update(self, context, state):
+        x = self._state_input.Eval(context)
+        report = self._gait_report_input.Eval(context)
+        self._plant.SetPositionsAndVelocities(self._plant_context, x)
+        sample = self._evaluator.Evaluate(self._plant_context, report.support_side,
+                                          bool(report.toe_pivot), context.get_time())
+        state.get_mutable_abstract_state(int(self._sample_state)).set_value(sample)
+
+    def _CalcVector(self, context, output: BasicVector):
+        sample = context.get_abstract_state(int(self._sample_state)).get_value()
+        output.SetFromVector(sample.vector())
+
+    def get_state_input_port(self):
+        return self._state_input
+
+    def get_gait_report_input_port(self):
+        return self._gait_report_input
+
+    def get_drm_vector_output_port(self):
+        return self._drm_vector_output
+
+    def get_drm_ellipsoids_output_port(self):
+        return self._drm_ellipsoids_output
+
+
+@dataclass(frozen=True)
+class MeshcatDrmEllipsoidsParams:
+    """Drawing of the DRM ellipsoids in Meshcat.
+
+    Attributes:
+        publish_period_s: how often the drawing (and the recording) is updated [s].
+        meters_per_unit: drawing scale: a scaled radius of 1 (m/s^2)/(N m) is
+            drawn this many metres long ("scaled for visibility", paper Fig. 13).
+        thickness_m: semi-axis drawn for the directions an ellipsoid does not
+            have (a segment is a thin cigar, an ellipse a thin disc) [m].
+        max_radius_m: drawn semi-axes are clipped to this [m] (near-singular
+            links stay readable).
+        rgba: colour of the DRM ellipsoids.
+        prefix: Meshcat path under which they are drawn.
+    """
+
+    publish_period_s: float = 1.0 / 30.0
+    meters_per_unit: float = 2.0e-4
+    thickness_m: float = 0.006
+    max_radius_m: float = 0.4
+    rgba: tuple[float, float, float, float] = (0.9, 0.1, 0.1, 0.55)
+    prefix: str = "/drm_ellipsoids"
+
+
+class MeshcatDrmEllipsoids(LeafSystem):
+    """Draws the monitor's DRM ellipsoids at their joints in Meshcat (paper Fig. 13).
+
+    Input ports:
+      - ``drm_ellipsoids``: abstract DrmSample (:class:`DrmMonitor` output).
+
+    No outputs. Each point k gets a unit sphere at ``{prefix}/{label}/shape``,
+    posed at ``{prefix}/{label}`` (centre at the joint, axes = principal
+    axes) and scaled per axis by the scaled radii times ``meters_per_unit``;
+    a zero-dimensional ellipsoid is hidden. Every update passes the context
+    time as ``time_in_recording``, so while Meshcat records
+    (``meshcat.StartRecording()``, as MeshcatVisualizer's recording does) the
+    ellipsoids become part of the animation and of ``meshcat.StaticHtml()``.
+    """
+
+    def __init__(self, *, meshcat, labels, sample_model: DrmSample,
+                 params: MeshcatDrmEllipsoidsParams | None = None):
+        super().__init__()
+        self._meshcat = meshcat
+        self._params = MeshcatDrmEllipsoidsParams() if params is None else params
+        self._labels = tuple(labels)
+        self._ellipsoids_input = self.DeclareAbstractInputPort(
+            name="drm_ellipsoids", model_value=AbstractValue.Make(sample_model))
+        self.DeclareInitializationPublishEvent(self._Initialize)
+        self.DeclarePeriodicPublishEvent(
+            period_sec=self._params.publish_period_s, offset_sec=0.0, publish=self._Draw)
+        self.DeclareForcedPublishEvent(self._Draw)
+
+    def _path(self, label: str) -> str:
+        return f"{self._params.prefix}/{label}"
+
+    def _Initialize(self, context):
+        rgba = Rgba(*self._params.rgba)
+        for label in self._labels:
+            self._meshcat.SetObject(f"{self._path(label)}/shape", Sphere(1.0), rgba)
+        self._Draw(context)
+
+    def _Draw(self, context):
+        sample = self._ellipsoids_input.Eval(context)
+        t = context.get_time()
+        p = self._params
+        for ellipsoid in sample.drm_ellipsoids:
+            path = self._path(ellipsoid.label)
+            visible = ellipsoid.dimension > 0
+            X_WE = RigidTransform(RotationMatrix(ellipsoid.R_WE), ellipsoid.p_WC)
+            drawn = np.clip(ellipsoid.radii * p.meters_per_unit, 0.0, p.max_radius_m)
+            drawn = np.where(np.arange(3) < ellipsoid.dimension, np.maximum(drawn, p.thickness_m),
+                             p.thickness_m)
+            self._meshcat.SetTransform(path, X_WE, t)
+            self._meshcat.SetProperty(f"{path}/shape", "scale", [float(s) for s in drawn], t)
+            self._meshcat.SetProperty(path, "visible", bool(visible), t)
+
+
+def add_drm_monitor(builder, *, plant, humanoid, support_rooted, gait_report_port,
+                    gait_report_model, params: DrmMonitorParams | None = None,
+                    meshcat=None, meshcat_params: MeshcatDrmEllipsoidsParams | None = None):
+    """Adds a DrmMonitor (and, with a meshcat, its drawing) to a DiagramBuilder.
+
+    Connects ``plant.get_state_output_port()`` and ``gait_report_port`` (the
+    GaitStateSystem's "gait_report") to the monitor. Returns
+    ``(monitor, drawer)``; ``drawer`` is None without meshcat. Systems are named
+    "drm_monitor" and "drm_meshcat".
+    """
+    monitor = builder.AddNamedSystem("drm_monitor", DrmMonitor(
+        plant=plant, humanoid=humanoid, support_rooted=support_rooted,
+        gait_report_model=gait_report_model, params=params))
+    builder.Connect(plant.get_state_output_port(), monitor.get_state_input_port())
+    builder.Connect(gait_report_port, monitor.get_gait_report_input_port())
+    drawer = None
+    if meshcat is not None:
+        model = monitor.get_drm_ellipsoids_output_port().Allocate().get_value()
+        drawer = builder.AddNamedSystem("drm_meshcat", MeshcatDrmEllipsoids(
+            meshcat=meshcat, labels=monitor.params.link_labels, sample_model=model,
+            params=meshcat_params))
+        builder.Connect(monitor.get_drm_ellipsoids_output_port(), drawer.get_input_port(0))
+    return monitor, drawer
+
+
+@dataclass
+class DrmMonitorConfig:
+    """The DRM monitor in the walking scenario (a field of diagrams.scenario.Scenario).
+
+    Plain YAML types (lists, not tuples), loaded by Drake's typed YAML loader.
+    """
+
+    # Add the DRM monitor (and, with Meshcat, its ellipsoids) to the walk.
+    enabled: bool = False
+    # Sample period [s]; default the paper's controller period, 3 ms.
+    period_s: float = 3.0e-3
+    # Joint origins evaluated, from the support foot up; "{support}" is
+    # replaced by the support side at every sample.
+    link_joints: list[str] = field(default_factory=lambda: list(DEFAULT_LINK_JOINTS))
+    # Cartesian rows of those points, world axes: ["x", "z"] (sagittal plane)
+    # or ["x", "y", "z"] (3-D, where the upper body rolls).
+    link_rows: list[str] = field(default_factory=lambda: ["x", "z"])
+    # Rows of the head task ("hand"): the head's sagittal pose.
+    task_rows: list[str] = field(default_factory=lambda: ["pitch", "x", "z"])
+    # Singular-value multiplier (the paper: 100).
+    scale: float = PAPER_SCALE
+    # Dimension of each point's volume in DRMSI / RMSI: "paper" (fixed: 1 for
+    # the first and last point, 2 for the others, as eq. 26) or "rank".
+    shape_index_dimensions: str = "paper"
+    # Meshcat drawing scale: metres per unit of scaled radius, (m/s^2)/(N m).
+    meshcat_meters_per_unit: float = 2.0e-4
+    # Largest drawn semi-axis [m].
+    meshcat_max_radius_m: float = 0.4
+
+
+def monitor_params_from_config(config: DrmMonitorConfig, *, task_point_m=(0.0, 0.0, 0.0)) -> DrmMonitorParams:
+    """DrmMonitorParams of a scenario's DrmMonitorConfig (task point: the
+    controller's camera offset in the head frame)."""
+    return DrmMonitorParams(
+        period_s=config.period_s, link_joints=tuple(config.link_joints),
+        link_rows=tuple(config.link_rows), task_rows=tuple(config.task_rows),
+        task_point_m=tuple(float(x) for x in task_point_m), scale=config.scale,
+        shape_index_dimensions=config.shape_index_dimensions)
+
+
+def drawing_params_from_config(config: DrmMonitorConfig, *, publish_period_s: float) -> MeshcatDrmEllipsoidsParams:
+    """MeshcatDrmEllipsoidsParams of a scenario's DrmMonitorConfig."""
+    return MeshcatDrmEllipsoidsParams(
+        publish_period_s=publish_period_s, meters_per_unit=config.meshcat_meters_per_unit,
+        max_radius_m=config.meshcat_max_radius_m)
+
+
+def add_walk_drm_monitor(builder, *, scenario, plant, humanoid, support_rooted, gait_state, meshcat=None):
+    """The walking builder's hook: adds the monitor configured by
+    ``scenario.drm_monitor`` (task point = ``scenario.controller.camera_offset_m``,
+    drawn at ``scenario.logging.meshcat_period_s``); returns (monitor, drawer)."""
+    config = scenario.drm_monitor
+    port = gait_state.GetOutputPort("gait_report")
+    return add_drm_monitor(
+        builder, plant=plant, humanoid=humanoid, support_rooted=support_rooted,
+        gait_report_port=port, gait_report_model=port.Allocate().get_value(),
+        params=monitor_params_from_config(config, task_point_m=scenario.controller.camera_offset_m),
+        meshcat=meshcat,
+        meshcat_params=drawing_params_from_config(
+            config, publish_period_s=scenario.logging.meshcat_period_s))

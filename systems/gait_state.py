@@ -1,0 +1,704 @@
+"""Gait-state system: the paper's Table 2 walking states, read from Drake's contact.
+
+The paper (section 3, Table 2) describes a walk as a sequence of hybrid
+contact states. This module keeps Table 2 as data (``TABLE_2``), classifies
+the contact that Drake's contact solver actually produced into one of its
+rows (or into an explicit off-table label), and tracks which leg is the
+support leg and when the legs last exchanged roles (the paper's ``t1``).
+Nothing here switches equations of motion: Drake's contact solver does the
+hybrid dynamics; this system only *names* what happened.
+
+Evidence (per foot)
+-------------------
+For each foot the system sums the point-pair contacts between the foot's
+contact spheres (``HumanoidModel.heel_geometries`` / ``toe_geometries``) and
+any body that is not part of the humanoid (the ground):
+
+- ``normal_force`` [N]: sum over the foot's contacts of the force component
+  along the contact normal, ``f_n = -f_Bc_W . nhat_BA_W`` (positive when the
+  ground pushes the foot);
+- ``tangential_force`` [N]: magnitude of the sum of the remaining (tangential)
+  components of the force on the foot;
+- ``slip_speed`` [m/s]: normal-force-weighted mean of
+  ``PointPairContactInfo.slip_speed()`` over the foot's contacts;
+- ``heel_contact`` / ``toe_contact``: the heel (toe) spheres together carry at
+  least ``min_normal_force``.
+
+A foot is *in contact* if its heel or its toe is; *flat* if both are (the
+sole lies on the ground); a *point* contact if only one is (heel or toe edge);
+*sticking* if in contact and ``slip_speed < slip_speed_epsilon``, otherwise
+*sliding*. A foot is *holding* if it is in contact and sticking.
+
+What each contact implies (derived, independently of the table lookup)
+----------------------------------------------------------------------
+``implied_variables_and_constraints`` turns the evidence into the paper's
+columns, one contact at a time:
+
+- support foot flat -> q1 absent: ``"q2..q18"``; support foot on its toe only
+  -> toe pivot, q1 present: ``"q1..q18"`` (``GaitReport.toe_pivot``);
+- landing foot in contact (heel or toe) -> C1 and its normal force ``f_nz``;
+- landing foot flat -> also C2 and the constraint torque ``tau_n``;
+- landing foot sticking -> also C3 and the tangential force ``f_ny``.
+
+The label itself comes from a separate map (support flat/toe x landing
+none/point/flat x sticking x trailing); a test checks that the derived
+(variables, constraints) equal ``TABLE_2``'s row for the label, column by
+column.
+
+States
+------
+Table 2 (support flat: I, III, III', V, V', VII; support on its toe: II, IV,
+IV', VI, VI'; primes: the landing foot sticks):
+
+====== ============== ===================================================
+state  support foot   landing (swing) foot
+====== ============== ===================================================
+I      flat           in the air
+II     toe pivot      in the air
+III    flat           heel or toe edge, sliding                (C1)
+III'   flat           heel or toe edge, sticking               (C1, C3)
+IV     toe pivot      heel or toe edge, sliding                (C1)
+IV'    toe pivot      heel or toe edge, sticking               (C1, C3)
+V      flat           flat, sliding                            (C1, C2)
+V'     flat           flat, sticking                           (C1, C2, C3)
+VI     toe pivot      flat, sliding                            (C1, C2)
+VI'    toe pivot      flat, sticking                           (C1, C2, C3)
+VII    flat           the *trailing* edge contact, sticking    (C1, C3)
+====== ============== ===================================================
+
+Off-table labels (never forced into a row; ``on_table`` is False, the report's
+``variables`` is empty, ``landing_constraints`` is still derived from the
+landing foot), checked in this order of priority:
+
+- ``"fallen"``: a humanoid body other than a foot touches the ground with at
+  least ``min_normal_force`` (``fallen_on_body_contact``), or the head frame
+  origin (the neck, paper link 18) is below ``fallen_head_height``;
+- ``"airborne"``: neither foot is in contact;
+- ``"support_heel_only"``: the support foot touches with its heel only (the
+  table has no heel-pivot support);
+- ``"support_sliding"``: the support foot slides (slip >= epsilon) while the
+  landing foot is not holding (the table roots the robot at a support foot
+  that does not slide; if the landing foot holds, the row of the landing foot
+  is reported);
+- ``"unknown"``: before the first update (Drake's contact results are
+  sampled: they are empty until the plant has taken a step, so the first
+  update is at ``t = period``, not at 0).
+
+Leg exchange (t1) and the state VII
+-----------------------------------
+The support leg is a memory (abstract state), starting at
+``initial_support_side``. At each update, *before* labelling, with s the
+current support foot and w the other one:
+
+1. weight transfer: if s touches with its toe only and w is flat and
+   sticking and carries at least ``exchange_load_share`` of the two feet's
+   normal force, the roles swap;
+2. lost support: if s is off the ground and w touches (any contact), the
+   roles swap (the only foot on the ground supports).
+
+A swap sets ``t1`` to the update time and increments ``exchange_count``; the
+new swing foot is marked *trailing* if it still touches the ground. While the
+swing foot is trailing (it has not left the ground since it was the support
+foot), its sticking point contact with a flat support foot is labelled VII
+instead of III' (same variables and constraints, Table 2's rows III' and VII
+are identical in their columns; they differ in history). Trailing ends as soon
+as the swing foot leaves the ground; a later point contact of that foot is
+III / III' (or IV / IV'). If the trailing contact slides, rolls flat, or the
+new support foot lifts its heel, the row of that contact is reported (III,
+V', IV', ...), so the table's columns always match the contact.
+
+How this relates to the paper's "the transition from (V) or (VII) into
+(VII)": the physical contacts of VI' (support toe + landing flat sticking) and
+VII (new support flat + trailing toe sticking) are the same; what differs is
+which foot carries the body. This project's rule makes the exchange happen at
+the weight transfer of rule 1, so that the emerged cycle reads
+I -> II -> IV -> VI -> VI' -> VII -> I: VI' while the toe still carries most
+of the weight, VII from the update at which the flat front foot carries
+``exchange_load_share`` of it. From V (support flat, landing flat sliding)
+the exchange is reached when, within one update, the landing foot stops
+sliding and the support heel rises (the paper's "(V) into (VII)"). "(VII)
+into (VII)" is read as: once in VII the roles do not swap back (rule 1 needs
+the support foot on its toe, and the support foot of VII is flat). If the
+trailing toe leaves the ground in the same update as the weight transfer,
+the state after the exchange is I directly.
+
+Time t1 starts at 0.0 (the simulation start), exchange_count at 0.
+
+Thresholds (``GaitStateParams``, defaults): ``slip_speed_epsilon`` 0.01 m/s
+(SAP's regularised friction leaves sticking contacts with slip speeds of the
+order of its stiction tolerance, 1e-4 m/s, far below); ``min_normal_force``
+5 N (under 1 % of the 626 N body weight, far above the contact solver's
+noise); ``exchange_load_share`` 0.5; ``fallen_head_height`` 0.9 m (the neck
+of the standing robot is at about 1.46 m).
+
+Only point contact (point-pair results) is read; hydroelastic contact
+between the humanoid and the ground is refused with an error.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Mapping, NamedTuple
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.multibody.plant import ContactResults
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+SIDES = ("left", "right")
+
+
+class Table2Row(NamedTuple):
+    """One row of the paper's Table 2."""
+
+    state: str
+    variables: tuple[str, ...]
+    constraints: frozenset[str]
+
+
+# The paper's Table 2, as data: state, variables, constraints on the landing foot.
+TABLE_2: tuple[Table2Row, ...] = (
+    Table2Row("I", ("q2..q18",), frozenset()),
+    Table2Row("II", ("q1..q18",), frozenset()),
+    Table2Row("III", ("q2..q18", "f_nz"), frozenset({"C1"})),
+    Table2Row("III'", ("q2..q18", "f_nz", "f_ny"), frozenset({"C1", "C3"})),
+    Table2Row("IV", ("q1..q18", "f_nz"), frozenset({"C1"})),
+    Table2Row("IV'", ("q1..q18", "f_nz", "f_ny"), frozenset({"C1", "C3"})),
+    Table2Row("V", ("q2..q18", "f_nz", "tau_n"), frozenset({"C1", "C2"})),
+    Table2Row("V'", ("q2..q18", "f_nz", "tau_n", "f_ny"), frozenset({"C1", "C2", "C3"})),
+    Table2Row("VI", ("q1..q18", "f_nz", "tau_n"), frozenset({"C1", "C2"})),
+    Table2Row("VI'", ("q1..q18", "f_nz", "tau_n", "f_ny"), frozenset({"C1", "C2", "C3"})),
+    Table2Row("VII", ("q2..q18", "f_nz", "f_ny"), frozenset({"C1", "C3"})),
+)
+
+TABLE_2_BY_STATE: Mapping[str, Table2Row] = {row.state: row for row in TABLE_2}
+
+ON_TABLE: tuple[str, ...] = tuple(row.state for row in TABLE_2)
+
+OFF_TABLE: tuple[str, ...] = (
+    "airborne",
+    "support_sliding",
+    "support_heel_only",
+    "fallen",
+    "unknown",
+)
+
+# Codes of the "gait_vector" output: 1..11 = Table 2 rows in order, 0 = no
+# classification yet, negative = off-table.
+STATE_CODES: Mapping[str, int] = {
+    **{state: index + 1 for index, state in enumerate(ON_TABLE)},
+    "unknown": 0,
+    "airborne": -1,
+    "support_sliding": -2,
+    "support_heel_only": -3,
+    "fallen": -4,
+}
+
+STATE_BY_CODE: Mapping[int, str] = {code: state for state, code in STATE_CODES.items()}
+
+# Label from the classified contact, written from the paper's text (support
+# flat or on its toe; landing foot none / edge / flat; sticking adds the
+# prime), independently of TABLE_2's columns:
+# (support toe pivot, landing contact kind, landing sticking) -> label.
+_LABEL_BY_CONTACT: Mapping[tuple[bool, str, bool], str] = {
+    (False, "none", False): "I",
+    (True, "none", False): "II",
+    (False, "point", False): "III",
+    (False, "point", True): "III'",
+    (True, "point", False): "IV",
+    (True, "point", True): "IV'",
+    (False, "flat", False): "V",
+    (False, "flat", True): "V'",
+    (True, "flat", False): "VI",
+    (True, "flat", True): "VI'",
+}
+
+GAIT_VECTOR_NAMES = ("state_code", "support_is_left", "t1", "exchange_count", "toe_pivot")
+
+
+def other_side(side: str) -> str:
+    """The other leg: "left" <-> "right"."""
+    if side not in SIDES:
+        raise ValueError(f"side must be one of {SIDES}, got {side!r}")
+    return "right" if side == "left" else "left"
+
+
+@dataclass(frozen=True)
+class GaitStateParams:
+    """Thresholds and timing of the gait-state classifier.
+
+    slip_speed_epsilon: a contact with slip speed below this sticks [m/s].
+    min_normal_force: heel or toe spheres together carrying at least this
+        normal force are "in contact" [N]; also the threshold for a non-foot
+        body touching the ground (fall).
+    initial_support_side: the support leg before the first exchange.
+    period: update period of the classifier [s]; the first update is at
+        t = period (contact results are empty before the plant's first step).
+    exchange_load_share: the landing foot's share of the two feet's normal
+        force at or above which the legs exchange (rule 1, see module doc).
+    fallen_head_height: the robot has fallen when the head frame origin (the
+        neck) is below this height [m]; -inf disables the criterion.
+    fallen_on_body_contact: the robot has fallen when any humanoid body
+        other than a foot touches the ground.
+    """
+
+    slip_speed_epsilon: float = 0.01
+    min_normal_force: float = 5.0
+    initial_support_side: str = "right"
+    period: float = 3e-3
+    exchange_load_share: float = 0.5
+    fallen_head_height: float = 0.9
+    fallen_on_body_contact: bool = True
+
+    def __post_init__(self):
+        if not (self.slip_speed_epsilon > 0.0 and math.isfinite(self.slip_speed_epsilon)):
+            raise ValueError(
+                f"GaitStateParams.slip_speed_epsilon must be positive and finite, got {self.slip_speed_epsilon!r}")
+        if not (self.min_normal_force > 0.0 and math.isfinite(self.min_normal_force)):
+            raise ValueError(
+                f"GaitStateParams.min_normal_force must be positive and finite, got {self.min_normal_force!r}")
+        if self.initial_support_side not in SIDES:
+            raise ValueError(
+                f"GaitStateParams.initial_support_side must be one of {SIDES}, got {self.initial_support_side!r}")
+        if not (self.period > 0.0 and math.isfinite(self.period)):
+            raise ValueError(f"GaitStateParams.period must be positive and finite, got {self.period!r}")
+        if not (0.0 < self.exchange_load_share <= 1.0):
+            raise ValueError(
+                f"GaitStateParams.exchange_load_share must be in (0, 1], got {self.exchange_load_share!r}")
+        if math.isnan(self.fallen_head_height):
+            raise ValueError("GaitStateParams.fallen_head_height must not be NaN")
+
+
+@dataclass(frozen=True)
+class FootEvidence:
+    """What the contact solver says about one foot (see module doc).
+
+    heel_contact, toe_contact: heel (toe) spheres carry >= min_normal_force.
+    normal_force: total normal force on the foot [N].
+    tangential_force: magnitude of the total tangential force on the foot [N].
+    slip_speed: normal-force-weighted mean slip speed of its contacts [m/s].
+    """
+
+    heel_contact: bool = False
+    toe_contact: bool = False
+    normal_force: float = 0.0
+    tangential_force: float = 0.0
+    slip_speed: float = 0.0
+
+    @property
+    def in_contact(self) -> bool:
+        return self.heel_contact or self.toe_contact
+
+    @property
+    def flat(self) -> bool:
+        return self.heel_contact and self.toe_contact
+
+    @property
+    def contact_kind(self) -> str:
+        """"none", "heel" (heel only), "toe" (toe only) or "flat"."""
+        if self.flat:
+            return "flat"
+        if self.heel_contact:
+            return "heel"
+        if self.toe_contact:
+            return "toe"
+        return "none"
+
+    def sticking(self, slip_speed_epsilon: float) -> bool:
+        """In contact and slipping slower than epsilon."""
+        return self.in_contact and self.slip_speed < slip_speed_epsilon
+
+
+NO_CONTACT = FootEvidence()
+
+
+@dataclass(frozen=True)
+class GaitMemory:
+    """What the classifier remembers between updates.
+
+    support_side: the current support leg.
+    t1: time of the last leg exchange [s] (0.0 before the first).
+    exchange_count: number of exchanges so far.
+    trailing: the swing foot has touched the ground continuously since it
+        stopped being the support foot (its sticking edge contact is VII).
+    """
+
+    support_side: str = "right"
+    t1: float = 0.0
+    exchange_count: int = 0
+    trailing: bool = False
+
+
+@dataclass(frozen=True)
+class GaitReport:
+    """One classification (output "gait_report").
+
+    state: a label of ON_TABLE or OFF_TABLE.
+    on_table: state is a Table 2 row.
+    support_side, swing_side: "left" or "right" (after any exchange of this update).
+    t1: time of the last leg exchange [s]; exchange_count: number of exchanges.
+    toe_pivot: support heel off, support toe on (paper's q1 present).
+    variables: Table 2 variables implied by the contact (empty off-table).
+    landing_constraints: C1/C2/C3 of the landing (swing) foot, from its contact.
+    evidence: side -> FootEvidence.
+    time: time of the update that produced this report [s].
+    exchanged: this update exchanged the legs.
+    fallen_reason: why "fallen" (empty otherwise).
+    """
+
+    state: str
+    on_table: bool
+    support_side: str
+    swing_side: str
+    t1: float
+    exchange_count: int
+    toe_pivot: bool
+    variables: tuple[str, ...]
+    landing_constraints: frozenset[str]
+    evidence: Mapping[str, FootEvidence]
+    time: float = 0.0
+    exchanged: bool = False
+    fallen_reason: str = ""
+
+
+def landing_constraints(landing: FootEvidence, slip_speed_epsilon: float) -> frozenset[str]:
+    """C1 (height fixed) if in contact, C2 (angle fixed) if flat, C3 (no slide) if sticking."""
+    constraints = set()
+    if landing.in_contact:
+        constraints.add("C1")
+    if landing.flat:
+        constraints.add("C2")
+    if landing.sticking(slip_speed_epsilon):
+        constraints.add("C3")
+    return frozenset(constraints)
+
+
+def implied_variables_and_constraints(
+    support: FootEvidence, landing: FootEvidence, slip_speed_epsilon: float
+) -> tuple[tuple[str, ...], frozenset[str]]:
+    """Table 2's two columns implied by the contacts, derived contact by contact.
+
+    The support foot on its toe only adds the toe pivot q1 ("q1..q18", else
+    "q2..q18"); each landing-foot constraint adds its multiplier: C1 -> f_nz,
+    C2 -> tau_n, C3 -> f_ny.
+    """
+    toe_pivot = support.contact_kind == "toe"
+    constraints = landing_constraints(landing, slip_speed_epsilon)
+    variables = ["q1..q18" if toe_pivot else "q2..q18"]
+    for constraint, multiplier in (("C1", "f_nz"), ("C2", "tau_n"), ("C3", "f_ny")):
+        if constraint in constraints:
+            variables.append(multiplier)
+    return tuple(variables), constraints
+
+
+def _landing_kind(landing: FootEvidence) -> str:
+    if landing.flat:
+        return "flat"
+    if landing.in_contact:
+        return "point"
+    return "none"
+
+
+def classify(
+    evidence: Mapping[str, FootEvidence],
+    memory: GaitMemory,
+    params: GaitStateParams,
+    *,
+    time: float,
+    fallen_reason: str = "",
+) -> tuple[GaitReport, GaitMemory]:
+    """Contact evidence + memory -> (report, new memory). Pure; see the module doc.
+
+    evidence: FootEvidence for "left" and "right" (a missing side = no contact).
+    fallen_reason: non-empty if the caller detected a fall (body contact or head height).
+    """
+    for side in evidence:
+        if side not in SIDES:
+            raise ValueError(f"evidence side must be one of {SIDES}, got {side!r}")
+    feet = {side: evidence.get(side, NO_CONTACT) for side in SIDES}
+    eps = params.slip_speed_epsilon
+    support_side = memory.support_side
+    t1 = memory.t1
+    exchange_count = memory.exchange_count
+    trailing = memory.trailing
+    exchanged = False
+
+    if not fallen_reason:
+        support = feet[support_side]
+        swing = feet[other_side(support_side)]
+        total_normal = support.normal_force + swing.normal_force
+        swing_share = swing.normal_force / total_normal if total_normal > 0.0 else 0.0
+        weight_transfer = (
+            support.contact_kind == "toe"
+            and swing.flat
+            and swing.sticking(eps)
+            and swing_share >= params.exchange_load_share
+        )
+        lost_support = support.contact_kind == "none" and swing.in_contact
+        if weight_transfer or lost_support:
+            support_side = other_side(support_side)
+            t1 = float(time)
+            exchange_count += 1
+            exchanged = True
+            trailing = feet[other_side(support_side)].in_contact
+        else:
+            trailing = trailing and swing.in_contact
+
+    swing_side = other_side(support_side)
+    support = feet[support_side]
+    landing = feet[swing_side]
+    toe_pivot = support.contact_kind == "toe"
+    variables, constraints = implied_variables_and_constraints(support, landing, eps)
+
+    if fallen_reason:
+        state = "fallen"
+    elif not support.in_contact and not landing.in_contact:
+        state = "airborne"
+    elif support.contact_kind == "heel":
+        state = "support_heel_only"
+    elif support.in_contact and not support.sticking(eps) and not landing.sticking(eps):
+        state = "support_sliding"
+    else:
+        key = (toe_pivot, _landing_kind(landing), landing.sticking(eps))
+        state = _LABEL_BY_CONTACT[key]
+        if state == "III'" and trailing:
+            state = "VII"
+    on_table = state in TABLE_2_BY_STATE
+    report = GaitReport(
+        state=state,
+        on_table=on_table,
+        support_side=support_side,
+        swing_side=swing_side,
+        t1=t1,
+        exchange_count=exchange_count,
+        toe_pivot=toe_pivot,
+        variables=variables if on_table else (),
+        landing_constraints=constraints,
+        evidence=dict(feet),
+        time=float(time),
+        exchanged=exchanged,
+        fallen_reason=fallen_reason,
+    )
+    new_memory = GaitMemory(
+        support_side=support_side, t1=t1, exchange_count=exchange_count, trailing=trailing)
+    return report, new_memory
+
+
+def gait_vector(report: GaitReport) -> np.ndarray:
+    """[state_code, support_is_left, t1, exchange_count, toe_pivot] of a report."""
+    return np.array([
+        float(STATE_CODES[report.state]),
+        1.0 if report.support_side == "left" else 0.0,
+        report.t1,
+        float(report.exchange_count),
+        1.0 if report.toe_pivot else 0.0,
+    ])
+
+
+def initial_report(params: GaitStateParams) -> GaitReport:
+    """The report before the first update ("unknown")."""
+    return GaitReport(
+        state="unknown",
+        on_table=False,
+        support_side=params.initial_support_side,
+        swing_side=other_side(params.initial_support_side),
+        t1=0.0,
+        exchange_count=0,
+        toe_pivot=False,
+        variables=(),
+        landing_constraints=frozenset(),
+        evidence={side: NO_CONTACT for side in SIDES},
+        time=0.0,
+    )
+
+
+@dataclass(frozen=True)
+class _Stored:
+    """The system's abstract state: memory and the last report."""
+
+    memory: GaitMemory
+    report: GaitReport
+
+
+@dataclass
+class _FootAccumulator:
+    heel_normal: float = 0.0
+    toe_normal: float = 0.0
+    tangential: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    weighted_slip: float = 0.0
+
+    def evidence(self, min_normal_force: float) -> FootEvidence:
+        normal = self.heel_normal + self.toe_normal
+        return FootEvidence(
+            heel_contact=self.heel_normal >= min_normal_force,
+            toe_contact=self.toe_normal >= min_normal_force,
+            normal_force=normal,
+            tangential_force=float(np.linalg.norm(self.tangential)),
+            slip_speed=self.weighted_slip / normal if normal > 0.0 else 0.0,
+        )
+
+
+class GaitStateSystem(LeafSystem):
+    """Classifies the humanoid's contact into the paper's Table 2 states.
+
+    Input ports:
+      contact_results: abstract ContactResults (plant.get_contact_results_output_port()).
+      state: the plant's state vector [q; v] (plant.get_state_output_port()),
+        size plant.num_multibody_states(); used for the head height (fall) and
+        to place contacts of foot geometries that are neither heel nor toe.
+    Output ports (functions of the internal state only, no direct feedthrough):
+      gait_report: abstract GaitReport (label, support and swing side, t1 [s],
+        exchange count, toe pivot, variables, landing constraints, per-foot
+        evidence in N and m/s).
+      gait_vector: [state_code (STATE_CODES), support_is_left (0/1), t1 [s],
+        exchange_count, toe_pivot (0/1)].
+    State: one abstract state (memory + last report), updated by a periodic
+    unrestricted update every ``params.period`` seconds starting at
+    ``t = params.period``, and by forced unrestricted updates.
+    """
+
+    def __init__(self, plant, humanoid, params: GaitStateParams | None = None):
+        super().__init__()
+        self._params = params if params is not None else GaitStateParams()
+        self._plant = plant
+        self._humanoid = humanoid
+        instance = humanoid.model_instance
+        self._humanoid_bodies = {int(index) for index in plant.GetBodyIndices(instance)}
+        self._foot_body_side = {}
+        self._foot_bodies = {}
+        for side in SIDES:
+            body = plant.GetBodyByName(f"{side}_foot", instance)
+            self._foot_body_side[int(body.index())] = side
+            self._foot_bodies[side] = body
+        self._geometry_part = {}
+        for side in SIDES:
+            for geometry_id in humanoid.heel_geometries[side]:
+                self._geometry_part[geometry_id] = (side, "heel")
+            for geometry_id in humanoid.toe_geometries[side]:
+                self._geometry_part[geometry_id] = (side, "toe")
+        self._head_body = plant.GetBodyByName("head", instance)
+        self._p_FootHeel = np.asarray(humanoid.p_FootHeel, dtype=float)
+        self._p_FootToe = np.asarray(humanoid.p_FootToe, dtype=float)
+        # Scratch context for kinematics (head height, unknown foot geometries).
+        self._plant_context = plant.CreateDefaultContext()
+
+        self._contact_results_input = self.DeclareAbstractInputPort(
+            name="contact_results", model_value=AbstractValue.Make(ContactResults()))
+        self._state_input = self.DeclareVectorInputPort(
+            name="state", size=plant.num_multibody_states())
+
+        initial = _Stored(
+            memory=GaitMemory(support_side=self._params.initial_support_side),
+            report=initial_report(self._params))
+        self._stored_index = self.DeclareAbstractState(AbstractValue.Make(initial))
+        ticket = self.abstract_state_ticket(self._stored_index)
+        self._gait_report_output = self.DeclareAbstractOutputPort(
+            name="gait_report",
+            alloc=lambda: AbstractValue.Make(initial_report(self._params)),
+            calc=self._calc_gait_report,
+            prerequisites_of_calc={ticket})
+        self._gait_vector_output = self.DeclareVectorOutputPort(
+            name="gait_vector", model_value=BasicVector(len(GAIT_VECTOR_NAMES)),
+            calc=self._calc_gait_vector, prerequisites_of_calc={ticket})
+        self.DeclarePeriodicUnrestrictedUpdateEvent(
+            period_sec=self._params.period, offset_sec=self._params.period, update=self._update)
+        self.DeclareForcedUnrestrictedUpdateEvent(self._update)
+
+    @property
+    def params(self) -> GaitStateParams:
+        return self._params
+
+    def get_contact_results_input_port(self):
+        return self._contact_results_input
+
+    def get_state_input_port(self):
+        return self._state_input
+
+    def get_gait_report_output_port(self):
+        return self._gait_report_output
+
+    def get_gait_vector_output_port(self):
+        return self._gait_vector_output
+
+    def evidence_from_contact(self, contact_results, plant_state) -> tuple[dict[str, FootEvidence], str]:
+        """Per-foot evidence and a fall reason ("" if none) from contact results and [q; v]."""
+        self._plant.SetPositionsAndVelocities(self._plant_context, plant_state)
+        if contact_results.num_hydroelastic_contacts() > 0:
+            for i in range(contact_results.num_hydroelastic_contacts()):
+                info = contact_results.hydroelastic_contact_info(i)
+                surface = info.contact_surface()
+                for geometry_id in (surface.id_M(), surface.id_N()):
+                    if geometry_id in self._geometry_part:
+                        raise ValueError(
+                            "GaitStateSystem reads point contact only, but a humanoid foot sphere is in "
+                            "hydroelastic contact; use contact_model='point' or no hydroelastic properties "
+                            "on the foot spheres")
+        feet = {side: _FootAccumulator() for side in SIDES}
+        body_contacts = []
+        min_force = self._params.min_normal_force
+        for i in range(contact_results.num_point_pair_contacts()):
+            info = contact_results.point_pair_contact_info(i)
+            index_A, index_B = int(info.bodyA_index()), int(info.bodyB_index())
+            A_is_humanoid = index_A in self._humanoid_bodies
+            B_is_humanoid = index_B in self._humanoid_bodies
+            if A_is_humanoid == B_is_humanoid:
+                continue  # self-contact, or no humanoid body involved
+            pair = info.point_pair()
+            if A_is_humanoid:
+                body_index, geometry_id, sign = index_A, pair.id_A, -1.0
+            else:
+                body_index, geometry_id, sign = index_B, pair.id_B, 1.0
+            nhat_BA_W = np.asarray(pair.nhat_BA_W, dtype=float)
+            f_Bc_W = np.asarray(info.contact_force(), dtype=float)
+            normal_force = -float(f_Bc_W @ nhat_BA_W)
+            f_foot_W = sign * f_Bc_W
+            tangential = f_foot_W - float(f_foot_W @ nhat_BA_W) * nhat_BA_W
+            side = self._foot_body_side.get(body_index)
+            if side is None:
+                if normal_force >= min_force:
+                    body_contacts.append(self._plant.get_body(info.bodyA_index() if A_is_humanoid
+                                                              else info.bodyB_index()).name())
+                continue
+            part = self._geometry_part.get(geometry_id, (side, None))[1]
+            if part is None:
+                part = self._nearest_part(side, np.asarray(info.contact_point(), dtype=float))
+            accumulator = feet[side]
+            if part == "heel":
+                accumulator.heel_normal += normal_force
+            else:
+                accumulator.toe_normal += normal_force
+            accumulator.tangential += tangential
+            accumulator.weighted_slip += max(normal_force, 0.0) * float(info.slip_speed())
+        evidence = {side: feet[side].evidence(min_force) for side in SIDES}
+        reasons = []
+        if self._params.fallen_on_body_contact and body_contacts:
+            reasons.append("body contact: " + ", ".join(sorted(set(body_contacts))))
+        head_height = float(self._plant.EvalBodyPoseInWorld(
+            self._plant_context, self._head_body).translation()[2])
+        if head_height < self._params.fallen_head_height:
+            reasons.append(f"head at {head_height:.3f} m < {self._params.fallen_head_height} m")
+        return evidence, "; ".join(reasons)
+
+    def _nearest_part(self, side: str, p_WC: np.ndarray) -> str:
+        X_WF = self._plant.EvalBodyPoseInWorld(self._plant_context, self._foot_bodies[side])
+        p_FC = X_WF.inverse() @ p_WC
+        heel_distance = np.linalg.norm(p_FC - self._p_FootHeel)
+        toe_distance = np.linalg.norm(p_FC - self._p_FootToe)
+        return "heel" if heel_distance <= toe_distance else "toe"
+
+    def _update(self, context, state):
+        stored = context.get_abstract_state(self._stored_index).get_value()
+        contact_results = self._contact_results_input.Eval(context)
+        plant_state = self._state_input.Eval(context)
+        evidence, fallen_reason = self.evidence_from_contact(contact_results, plant_state)
+        report, memory = classify(
+            evidence, stored.memory, self._params, time=context.get_time(), fallen_reason=fallen_reason)
+        state.get_mutable_abstract_state(self._stored_index).set_value(_Stored(memory=memory, report=report))
+
+    def _calc_gait_report(self, context, output):
+        output.set_value(context.get_abstract_state(self._stored_index).get_value().report)
+
+    def _calc_gait_vector(self, context, output):
+        report = context.get_abstract_state(self._stored_index).get_value().report
+        output.SetFromVector(gait_vector(report))

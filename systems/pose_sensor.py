@@ -1,0 +1,163 @@
+"""Head-camera pose sensor of Visual Lifting Stabilization (paper eq. 30).
+
+The paper's robot measures, by visual servoing, the pose of a fixed target
+object Sigma_R in its head frame Sigma_H, H_T_R. The paper does not process
+images: it assumes the true H_T_R is measured. :class:`HeadPoseSensor` does
+that from the plant's body poses, exactly by default, and can add the
+imperfections of a real camera pipeline, each off by default:
+
+- a sample period (zero-order hold of each sample),
+- a latency of a whole number of sample periods (a ring buffer in discrete
+  state),
+- Gaussian noise on the position (per head-frame axis) and on the orientation
+  (a rotation vector applied in the head frame),
+- dropped frames (the last good measurement is repeated).
+
+Noise and drops for sample k are drawn from ``numpy.random.default_rng((seed, k))``,
+so a run is deterministic given the seed and independent of how the
+simulator is stepped.
+"""
+
+import numpy as np
+
+from pydrake.common.eigen_geometry import AngleAxis
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.systems.framework import LeafSystem
+
+# One measurement stored in discrete state: R_HR row-major (9) then p_HR (3).
+_SLOT = 12
+
+
+def _pack(X: RigidTransform) -> np.ndarray:
+    return np.concatenate([X.rotation().matrix().reshape(9), X.translation()])
+
+
+def _unpack(slot: np.ndarray) -> RigidTransform:
+    R = RotationMatrix(np.asarray(slot[:9]).reshape(3, 3))
+    return RigidTransform(R, np.asarray(slot[9:12]))
+
+
+def rotation_from_vector(rotation_vector: np.ndarray) -> RotationMatrix:
+    """Rotation matrix of a rotation vector (axis * angle) [rad]."""
+    w = np.asarray(rotation_vector, dtype=float)
+    angle = float(np.linalg.norm(w))
+    if angle < 1e-15:
+        return RotationMatrix()
+    return RotationMatrix(AngleAxis(angle, w / angle))
+
+
+class HeadPoseSensor(LeafSystem):
+    """Measures the target's pose in the head camera frame, X_HR (paper H_T_R).
+
+    Input ports:
+      - ``body_poses``: the plant's body poses (abstract vector of
+        RigidTransform, world frame) from ``plant.get_body_poses_output_port()``.
+
+    Output ports:
+      - ``X_HR``: abstract RigidTransform, the pose of the target frame R in
+        the camera frame H [m, rad]. H is the head body frame shifted by
+        ``X_BH`` (default identity: the neck, origin of the paper's link 18).
+
+    With ``sample_period_s == 0`` the output is the exact pose, computed on
+    demand (direct feedthrough). Otherwise the sensor samples periodically
+    (first sample at t = 0, from an initialization event that fills the ring
+    buffer with the true pose) and outputs the sample taken ``latency_s``
+    earlier.
+    """
+
+    def __init__(self, *, head_body_index, target_body_index, X_BH=None,
+                 sample_period_s=0.0, latency_s=0.0, position_noise_std_m=0.0,
+                 angle_noise_std_rad=0.0, drop_probability=0.0, seed=0):
+        super().__init__()
+        if sample_period_s < 0 or latency_s < 0:
+            raise ValueError("sample_period_s and latency_s must be >= 0")
+        if latency_s > 0 and sample_period_s == 0:
+            raise ValueError("latency_s > 0 needs sample_period_s > 0")
+        noisy = position_noise_std_m > 0 or angle_noise_std_rad > 0 or drop_probability > 0
+        if noisy and sample_period_s == 0:
+            raise ValueError("noise or dropped frames need sample_period_s > 0")
+        if not 0 <= drop_probability < 1:
+            raise ValueError("drop_probability must be in [0, 1)")
+        self._head_index = int(head_body_index)
+        self._target_index = int(target_body_index)
+        self._X_BH = RigidTransform() if X_BH is None else RigidTransform(X_BH)
+        self._period = float(sample_period_s)
+        self._position_std = float(position_noise_std_m)
+        self._angle_std = float(angle_noise_std_rad)
+        self._drop_probability = float(drop_probability)
+        self._seed = int(seed)
+
+        self._body_poses_input = self.DeclareAbstractInputPort(
+            name="body_poses", model_value=AbstractValue.Make([RigidTransform()]))
+
+        if self._period == 0.0:
+            self._buffer_length = 0
+            self._X_HR_output = self.DeclareAbstractOutputPort(
+                name="X_HR", alloc=lambda: AbstractValue.Make(RigidTransform()),
+                calc=self._CalcExact)
+            return
+
+        ratio = latency_s / self._period
+        if abs(ratio - round(ratio)) > 1e-6:
+            raise ValueError("latency_s must be a whole number of sample periods")
+        # Slot 0 is the oldest sample (latency_s old), the last slot the newest.
+        self._buffer_length = int(round(ratio)) + 1
+        initial = np.tile(_pack(RigidTransform()), self._buffer_length)
+        self._buffer_state = self.DeclareDiscreteState(initial)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=self._period, offset_sec=0.0, update=self._Sample)
+        self.DeclareInitializationDiscreteUpdateEvent(update=self._Fill)
+        self._X_HR_output = self.DeclareAbstractOutputPort(
+            name="X_HR", alloc=lambda: AbstractValue.Make(RigidTransform()),
+            calc=self._CalcSampled, prerequisites_of_calc={self.xd_ticket()})
+
+    @property
+    def buffer_length(self) -> int:
+        """Number of samples held (latency / period + 1; 0 in exact mode)."""
+        return self._buffer_length
+
+    def _true_X_HR(self, context) -> RigidTransform:
+        poses = self._body_poses_input.Eval(context)
+        X_WB = poses[self._head_index]
+        X_WR = poses[self._target_index]
+        X_WH = X_WB.multiply(self._X_BH)
+        return X_WH.inverse().multiply(X_WR)
+
+    def _CalcExact(self, context, output):
+        output.set_value(self._true_X_HR(context))
+
+    def _CalcSampled(self, context, output):
+        buffer = context.get_discrete_state(self._buffer_state).get_value()
+        output.set_value(_unpack(buffer[0:_SLOT]))
+
+    def _Fill(self, context, discrete_state):
+        sample = _pack(self._true_X_HR(context))
+        discrete_state.get_mutable_vector(self._buffer_state).SetFromVector(
+            np.tile(sample, self._buffer_length))
+
+    def _Sample(self, context, discrete_state):
+        buffer = np.array(context.get_discrete_state(self._buffer_state).get_value())
+        k = int(round(context.get_time() / self._period))
+        rng = np.random.default_rng((self._seed, k))
+        dropped = self._drop_probability > 0 and rng.random() < self._drop_probability
+        if dropped:
+            sample = buffer[-_SLOT:].copy()  # hold the last good measurement
+        else:
+            X_HR = self._true_X_HR(context)
+            p = X_HR.translation() + self._position_std * rng.standard_normal(3)
+            R = X_HR.rotation()
+            if self._angle_std > 0:
+                R = rotation_from_vector(self._angle_std * rng.standard_normal(3)).multiply(R)
+            sample = _pack(RigidTransform(R, p))
+        shifted = np.concatenate([buffer[_SLOT:], sample])
+        discrete_state.get_mutable_vector(self._buffer_state).SetFromVector(shifted)
+
+
+def rotation_vector(R: RotationMatrix) -> np.ndarray:
+    """Rotation vector (axis * angle) of a rotation matrix [rad]."""
+    aa = R.ToAngleAxis()
+    return aa.axis() * aa.angle()
+
+
+__all__ = ["HeadPoseSensor", "rotation_from_vector", "rotation_vector"]

@@ -1,0 +1,413 @@
+"""Visual Lifting Stabilization controller (paper section 4, eq. 30-33).
+
+    H_T_Hd = H_T_R * (Hd_T_R)^-1                                   (30)
+    tau_h  = J_h(q)^T Kp dpsi                                      (31)
+    tau_t5 = A5 cos(2 pi (t - t1) / T)      on the swing hip         (32)
+    tau_w11 = +/- A11 sin(2 pi (t - t1) / T) on waist_roll            (33)
+    tau = tau_h + tau_t5 + tau_w11, support toe torque tau_1 = 0.
+
+Choices this project makes where the paper is silent (each a parameter):
+
+- **dpsi** holds the head's sagittal pose error (pitch angle, forward x,
+  height z) of Sigma_Hd relative to Sigma_H, *expressed in the target frame*
+  Sigma_R. The target is world-aligned by default, so dpsi is in world axes
+  and ``J_h^T Kp dpsi`` is the joint torque of a world-frame "lifting" wrench
+  (forces Kx dx, Kz dz and moment Kpitch dpitch) at the head point: the
+  paper's "pull the head up toward its target". The orientation that turns
+  head-frame quantities into target-frame ones comes from the measurement
+  itself (R_RH = R_HR^T), so dpsi uses vision only; the target's own world
+  orientation R_WR is known (it is the reference).
+  pitch error = y component of the rotation vector of R_HHd, rotated into R.
+- **J_h** is the support-rooted Jacobian (systems.support_rooted) of the
+  camera point (default: the head body origin = the neck, paper link 18
+  origin), rows (pitch, x, z) in world axes, over q2..q18 with the support
+  foot flat or q1..q18 when it pivots on its toe (gait_report.toe_pivot);
+  the q1 torque is dropped (tau_1 = 0).
+- **The desired head pose rule** (``desired_head_rule``): "fixed" (Hd stays
+  where it starts), "advancing" (Hd moves forward at a walking speed from
+  t = 0), "ahead_of_support_foot" (Hd is placed a lead ahead of the support
+  foot origin at each leg exchange and held until the next). Height and pitch
+  of Hd are fixed world values; its lateral position copies the head's (the
+  lateral error is not controlled).
+- The "swing hip" of eq. 32 is the hip of gait_report.swing_side; the sign of
+  eq. 33 is + with the right leg as support, - with the left.
+
+Modes: ``"paper"`` applies exactly eq. 30-33. ``"augmented"`` adds each term
+whose switch is on:
+
+- ``gravity_compensation``: + fraction * g(q) of the support-rooted chain
+  (eq. 1's gravity term, mapped to the actuators, q1 dropped). Reason: with
+  Kz = 1100 N/m the head law alone sags ~mg/Kz = 0.57 m under the body's weight.
+- ``posture_pd``: Drake's own implicit joint PD (set up by the diagram
+  builder, not here), so nothing in this system.
+
+The law is evaluated every ``control_period_s`` (3 ms, the paper's sampling
+time) in a periodic discrete update and held (zero-order hold).
+"""
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+PAPER_PATTERN = ("pitch", "x", "z")
+DESIRED_HEAD_RULES = ("fixed", "advancing", "ahead_of_support_foot")
+CONTROLLER_MODES = ("paper", "augmented")
+HIP_FEEDFORWARD_DIRECTIONS = ("flexion", "extension")
+
+
+@dataclass
+class VlsControllerConfig:
+    """Visual Lifting Stabilization controller parameters."""
+
+    # "paper": exactly eq. 30-33 (tau = J_h^T Kp dpsi + tau_t5 + tau_w11),
+    # every switch below ignored. "augmented": eq. 30-33 plus each term whose
+    # switch is on.
+    mode: str = "augmented"
+    # Zero-order-hold sample period of the control law [s]; the paper: 3 ms.
+    control_period_s: float = 3.0e-3
+    # Kp = diag[pitch, forward x, height z] of eq. 31 [N·m/rad, N/m, N/m].
+    # The paper's high gain is diag[20, 290, 1100].
+    kp: list[float] = field(default_factory=lambda: [20.0, 290.0, 1100.0])
+    # Amplitude A5 of the swing-hip feed-forward torque
+    # tau_t5 = A5 cos(2 pi (t - t1)/T) (eq. 32) [N·m].
+    hip_feedforward_amplitude_nm: float = 20.0
+    # Amplitude A11 of the waist-roll feed-forward torque
+    # tau_w11 = +/- A11 sin(2 pi (t - t1)/T) (eq. 33; + with the right leg as
+    # support, - with the left) [N·m].
+    waist_feedforward_amplitude_nm: float = 50.0
+    # Period T of both feed-forward torques [s]; the paper: 1.85 s.
+    feedforward_period_s: float = 1.85
+    # Which way a positive tau_t5 turns the swing hip. The paper does not give
+    # joint 5's sign convention; "flexion" (default) reads it as swinging the
+    # thigh forward at t = t1 (this model's negative hip angle), "extension"
+    # as this model's positive hip angle (thigh backward).
+    hip_feedforward_positive: str = "flexion"
+    # Rule that moves the desired head frame Sigma_Hd (the paper leaves it
+    # open): "fixed" keeps Hd where it starts; "advancing" moves Hd forward at
+    # desired_head_speed_mps from t = 0; "ahead_of_support_foot" puts Hd
+    # desired_head_lead_m ahead of the support foot origin, re-placed at each
+    # leg exchange and held in between.
+    desired_head_rule: str = "advancing"
+    # World height of the desired head frame origin (the neck) [m].
+    desired_head_height_m: float = 1.40
+    # Desired head pitch in the world [rad] (0 = upright head).
+    desired_head_pitch_rad: float = 0.0
+    # Forward offset of Hd [m]: from the initial neck position ("fixed",
+    # "advancing") or from the support foot origin ("ahead_of_support_foot").
+    desired_head_lead_m: float = 0.0
+    # Walking speed of the "advancing" rule [m/s] (2.15 km/h = 0.597 m/s, the
+    # paper's measured mean speed).
+    desired_head_speed_mps: float = 0.597
+    # Switch (augmented mode only): add the gravity torque of the
+    # support-rooted chain, g(q) of eq. 1 mapped to the actuators (the toe
+    # pivot q1 gets none: tau_1 = 0), so that Kp pulls the head instead of
+    # holding the weight (static sag mg/Kz ~ 0.57 m without it).
+    gravity_compensation: bool = False
+    # Fraction of the chain gravity torque that is compensated, in [0, 1].
+    gravity_compensation_fraction: float = 1.0
+    # While the support foot pivots on its toe (q1 free, tau_1 = 0), also
+    # compensate gravity at the support ankle (q2). False: the ankle gets no
+    # gravity term then, because only the 1.1 kg foot, free about its toe,
+    # reacts the ankle torque: a full body-weight ankle torque spins the foot
+    # about the toe and throws the body up.
+    gravity_compensation_pivoting_ankle: bool = False
+    # Also compensate the swing leg's own weight (its hip, knee, ankle terms).
+    # False: the swing leg keeps its weight and swings as a pendulum under the
+    # feed-forward hip torque, as a human leg does; True makes it weightless,
+    # and tau_t5 = 20 N m then kicks it up to the hip limit.
+    gravity_compensation_swing_leg: bool = False
+    # Switch (augmented mode only): keep the pelvis (waist body) upright by a
+    # pitch PD applied at the support hip (the hip reacts the moment on the
+    # support leg, which the ground holds: the classical stance-hip trunk
+    # control). Reason: the head task constrains 3 of 17 coordinates; with
+    # gravity compensated, the cheapest way for Kp to move the head forward is
+    # to fold the body at the hips (the pelvis pitches forward until the
+    # robot jackknifes). Not through the support ankle: an ankle torque beyond
+    # what the sole's support polygon can react tips the 1.1 kg foot, and a
+    # 3 ms PD through that light link oscillates (Kd T / I > 2). The PD sees
+    # the pelvis + trunk inertia (several kg m^2).
+    trunk_upright: bool = False
+    # Pelvis pitch stiffness [N·m/rad] and damping [N·m·s/rad] of trunk_upright.
+    trunk_kp: float = 400.0
+    trunk_kd: float = 60.0
+    # Desired world pitch of the pelvis [rad] (positive = leaning forward).
+    trunk_pitch_rad: float = 0.0
+    # Switch (augmented mode only): Drake's own implicit joint PD toward the
+    # initial posture on posture_pd_joints (set up by diagrams/walking.py on
+    # the plant's actuators). Drake integrates it implicitly inside the plant,
+    # stable on light links where a 3 ms Python PD is not (Kd T / I > 2).
+    posture_pd: bool = False
+    # Joints held by the posture PD (model joint names).
+    posture_pd_joints: list[str] = field(
+        default_factory=lambda: [
+            "waist_pitch", "middle_body_pitch", "upper_body_pitch",
+            "left_shoulder", "left_elbow", "left_wrist",
+            "right_shoulder", "right_elbow", "right_wrist", "neck",
+        ]
+    )
+    # Proportional gain of the posture PD [N·m/rad].
+    posture_pd_kp: float = 200.0
+    # Derivative gain of the posture PD [N·m·s/rad].
+    posture_pd_kd: float = 10.0
+    # Offset of the camera frame Sigma_H from the head body frame origin
+    # (the neck, paper link 18 origin), in head-body axes [m]. Zero: Sigma_H is
+    # the neck frame and J_h is the Jacobian of the neck point.
+    camera_offset_m: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+
+    def uses(self, switch: str) -> bool:
+        """True when an added term is active (augmented mode and its switch on)."""
+        return self.mode == "augmented" and bool(getattr(self, switch))
+
+
+def rotation_vector(R: RotationMatrix) -> np.ndarray:
+    """Rotation vector (axis * angle) [rad] of a rotation matrix."""
+    aa = R.ToAngleAxis()
+    return aa.axis() * aa.angle()
+
+
+def sagittal_pose_error(X_HR: RigidTransform, X_HdR: RigidTransform,
+                        R_WR: RotationMatrix) -> np.ndarray:
+    """dpsi = (pitch, x, z) of H_T_Hd = H_T_R (Hd_T_R)^-1 (eq. 30), in world axes.
+
+    Position: p_HHd (Hd origin seen from H) rotated into the target frame with
+    the measured R_RH = R_HR^T, then into the world with the known R_WR.
+    Pitch: the y component of the rotation vector of R_HHd, rotated the same way.
+    """
+    X_HHd = X_HR.multiply(X_HdR.inverse())
+    R_WH = R_WR.multiply(X_HR.rotation().inverse())
+    p_W = R_WH.multiply(X_HHd.translation())
+    w_W = R_WH.multiply(rotation_vector(X_HHd.rotation()))
+    return np.array([w_W[1], p_W[0], p_W[2]])
+
+
+def feedforward_torques(t: float, t1: float, support_side: str, *, hip_amplitude: float,
+                        waist_amplitude: float, period: float) -> tuple[float, float]:
+    """(tau_t5 on the swing hip, tau_w11 on waist_roll) of eq. 32-33 [N·m]."""
+    phase = 2.0 * np.pi * (t - t1) / period
+    sign = 1.0 if support_side == "right" else -1.0
+    return hip_amplitude * np.cos(phase), sign * waist_amplitude * np.sin(phase)
+
+
+class VlsController(LeafSystem):
+    """The Visual Lifting Stabilization law (eq. 30-33), 3 ms zero-order hold.
+
+    Input ports:
+      - ``X_HR``: abstract RigidTransform, the target's pose in the head
+        camera frame (systems.pose_sensor.HeadPoseSensor) [m, rad].
+      - ``gait_report``: abstract GaitReport (systems.gait_state): support
+        side, swing side, t1 [s], toe_pivot.
+      - ``state``: plant state [q; v] (for J_h and the gravity term).
+
+    Output ports:
+      - ``actuation``: joint torques in plant actuation-input order [N·m]
+        (held between updates).
+      - ``head_error``: dpsi = (pitch [rad], x [m], z [m]) of eq. 30, world axes.
+      - ``torque_terms``: [|tau_h|, tau_t5, tau_w11, |tau_gravity|] [N·m], for logs.
+      - ``desired_head``: (x, z, pitch) of Sigma_Hd in the world [m, m, rad].
+
+    Discrete state: the held actuation, head error and torque terms, and the
+    desired-head memory (x reference [m], last exchange count) used by the rule.
+    """
+
+    def __init__(self, *, plant, humanoid, support_rooted, config: VlsControllerConfig,
+                 X_WR: RigidTransform, gait_report_model, waist_body_name: str = "waist"):
+        super().__init__()
+        if config.mode not in CONTROLLER_MODES:
+            raise ValueError(f"controller.mode '{config.mode}' not in {CONTROLLER_MODES}")
+        if config.hip_feedforward_positive not in HIP_FEEDFORWARD_DIRECTIONS:
+            raise ValueError(f"controller.hip_feedforward_positive "
+                             f"'{config.hip_feedforward_positive}' not in {HIP_FEEDFORWARD_DIRECTIONS}")
+        if config.desired_head_rule not in DESIRED_HEAD_RULES:
+            raise ValueError(f"controller.desired_head_rule '{config.desired_head_rule}' "
+                             f"not in {DESIRED_HEAD_RULES}")
+        self._plant = plant
+        self._humanoid = humanoid
+        self._support_rooted = support_rooted
+        self._config = dataclasses.replace(config)
+        self._kp = np.asarray(config.kp, dtype=float)
+        self._X_WR = RigidTransform(X_WR)
+        # Scratch context for kinematics (positions/velocities copied from the
+        # "state" input at every update; nothing persists in it).
+        self._plant_context = plant.CreateDefaultContext()
+        self._head_body = plant.GetBodyByName("head", humanoid.model_instance)
+        self._p_BC = np.asarray(config.camera_offset_m, dtype=float)
+        self._waist_body = plant.GetBodyByName(waist_body_name, humanoid.model_instance)
+        self._foot_bodies = {side: plant.GetBodyByName(f"{side}_foot", humanoid.model_instance)
+                             for side in ("left", "right")}
+        nu = plant.num_actuators()
+        self._nu = nu
+        self._actuator_row = {}
+        for index in plant.GetJointActuatorIndices(humanoid.model_instance):
+            actuator = plant.get_joint_actuator(index)
+            self._actuator_row[actuator.joint().name()] = int(actuator.input_start())
+        for name in ("left_hip", "right_hip", "waist_roll"):
+            if name not in self._actuator_row:
+                raise ValueError(f"humanoid has no actuated joint '{name}'")
+        nx = plant.num_multibody_states()
+
+        self._X_HR_input = self.DeclareAbstractInputPort(
+            name="X_HR", model_value=AbstractValue.Make(RigidTransform()))
+        self._gait_report_input = self.DeclareAbstractInputPort(
+            name="gait_report", model_value=AbstractValue.Make(gait_report_model))
+        self._state_input = self.DeclareVectorInputPort(name="state", size=nx)
+
+        self._actuation_state = self.DeclareDiscreteState(nu)
+        self._error_state = self.DeclareDiscreteState(3)
+        self._terms_state = self.DeclareDiscreteState(4)
+        # [x reference of Hd (world) [m], exchange count at last reset, desired x, z, pitch]
+        self._memory_state = self.DeclareDiscreteState(5)
+        self.DeclareInitializationDiscreteUpdateEvent(update=self._Initialize)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=config.control_period_s, offset_sec=0.0, update=self._Update)
+
+        self._actuation_output = self.DeclareStateOutputPort("actuation", self._actuation_state)
+        self._head_error_output = self.DeclareStateOutputPort("head_error", self._error_state)
+        self._torque_terms_output = self.DeclareStateOutputPort("torque_terms", self._terms_state)
+        self.DeclareVectorOutputPort(
+            name="desired_head", size=3, calc=self._CalcDesiredHead,
+            prerequisites_of_calc={self.xd_ticket()})
+
+    # ---------------------------------------------------------------- helpers
+    @property
+    def config(self) -> VlsControllerConfig:
+        return self._config
+
+    def _set_plant_state(self, context) -> None:
+        x = self._state_input.Eval(context)
+        self._plant.SetPositionsAndVelocities(self._plant_context, x)
+
+    def _head_position(self) -> np.ndarray:
+        X_WB = self._plant.EvalBodyPoseInWorld(self._plant_context, self._head_body)
+        return X_WB.multiply(self._p_BC)
+
+    def _foot_x(self, side: str) -> float:
+        return float(self._plant.EvalBodyPoseInWorld(
+            self._plant_context, self._foot_bodies[side]).translation()[0])
+
+    def desired_head_x(self, t: float, memory: np.ndarray) -> float:
+        """World x of Sigma_Hd at time t given the rule memory [m]."""
+        c = self._config
+        if c.desired_head_rule == "advancing":
+            return memory[0] + c.desired_head_speed_mps * t
+        return memory[0]
+
+    def _X_WHd(self, x_d: float, y_d: float) -> RigidTransform:
+        c = self._config
+        R = RotationMatrix.MakeYRotation(c.desired_head_pitch_rad)
+        return RigidTransform(R, [x_d, y_d, c.desired_head_height_m])
+
+    # ---------------------------------------------------------------- events
+    def _Initialize(self, context, discrete_state):
+        self._set_plant_state(context)
+        c = self._config
+        report = self._gait_report_input.Eval(context)
+        if c.desired_head_rule == "ahead_of_support_foot":
+            x_ref = self._foot_x(report.support_side) + c.desired_head_lead_m
+        else:
+            x_ref = self._head_position()[0] + c.desired_head_lead_m
+        memory = np.array([x_ref, float(report.exchange_count), x_ref,
+                           c.desired_head_height_m, c.desired_head_pitch_rad])
+        discrete_state.get_mutable_vector(self._memory_state).SetFromVector(memory)
+        self._Compute(context, discrete_state, memory)
+
+    def _Update(self, context, discrete_state):
+        self._set_plant_state(context)
+        memory = np.array(context.get_discrete_state(self._memory_state).get_value())
+        report = self._gait_report_input.Eval(context)
+        c = self._config
+        if (c.desired_head_rule == "ahead_of_support_foot"
+                and report.exchange_count != int(round(memory[1]))):
+            memory[0] = self._foot_x(report.support_side) + c.desired_head_lead_m
+            memory[1] = float(report.exchange_count)
+        self._Compute(context, discrete_state, memory)
+
+    def _Compute(self, context, discrete_state, memory):
+        c = self._config
+        t = context.get_time()
+        X_HR = self._X_HR_input.Eval(context)
+        report = self._gait_report_input.Eval(context)
+
+        # Eq. 30: H_T_Hd = H_T_R (Hd_T_R)^-1, with Hd given relative to R.
+        x_d = self.desired_head_x(t, memory)
+        X_WH_measured = self._X_WR.multiply(X_HR.inverse())
+        X_WHd = self._X_WHd(x_d, X_WH_measured.translation()[1])
+        X_HdR = X_WHd.inverse().multiply(self._X_WR)
+        dpsi = sagittal_pose_error(X_HR, X_HdR, self._X_WR.rotation())
+
+        # Eq. 31: tau_h = J_h^T Kp dpsi on the support-rooted chain.
+        chain = self._support_rooted.Calc(self._plant_context, report.support_side,
+                                          bool(report.toe_pivot))
+        J_h = chain.jacobian(self._head_body.body_frame(), self._p_BC, rows=PAPER_PATTERN)
+        tau_chain = J_h.T @ (self._kp * dpsi)
+        u = np.asarray(chain.actuation_from_chain(tau_chain), dtype=float).copy()
+        tau_h_norm = float(np.linalg.norm(u))
+
+        # Eq. 32-33: feed-forward timed from the last leg exchange t1.
+        tau_t5, tau_w11 = feedforward_torques(
+            t, report.t1, report.support_side,
+            hip_amplitude=c.hip_feedforward_amplitude_nm,
+            waist_amplitude=c.waist_feedforward_amplitude_nm,
+            period=c.feedforward_period_s)
+        hip_sign = -1.0 if c.hip_feedforward_positive == "flexion" else 1.0
+        u[self._actuator_row[f"{report.swing_side}_hip"]] += hip_sign * tau_t5
+        u[self._actuator_row["waist_roll"]] += tau_w11
+
+        # Added terms (augmented mode only).
+        tau_g_norm = 0.0
+        if c.uses("gravity_compensation"):
+            g_chain = self.gravity_torque(chain)
+            if chain.toe_pivot and not c.gravity_compensation_pivoting_ankle:
+                g_chain[1] = 0.0  # q2, the support ankle (q1 is index 0)
+            if not c.gravity_compensation_swing_leg:
+                for k, name in enumerate(chain.coordinate_names):
+                    if name.startswith(f"{report.swing_side}_"):
+                        g_chain[k] = 0.0
+            u_g = c.gravity_compensation_fraction * np.asarray(
+                chain.actuation_from_chain(g_chain), dtype=float)
+            u += u_g
+            tau_g_norm = float(np.linalg.norm(u_g))
+
+        if c.uses("trunk_upright"):
+            u += self.trunk_torque(report.support_side)
+
+        discrete_state.get_mutable_vector(self._actuation_state).SetFromVector(u)
+        discrete_state.get_mutable_vector(self._error_state).SetFromVector(dpsi)
+        discrete_state.get_mutable_vector(self._terms_state).SetFromVector(
+            [tau_h_norm, tau_t5, tau_w11, tau_g_norm])
+        memory = np.array(memory)
+        memory[2:5] = [x_d, c.desired_head_height_m, c.desired_head_pitch_rad]
+        discrete_state.get_mutable_vector(self._memory_state).SetFromVector(memory)
+
+    def trunk_torque(self, support_side: str) -> np.ndarray:
+        """Pelvis-upright PD torque on the support hip (actuation vector)."""
+        c = self._config
+        X_WP = self._plant.EvalBodyPoseInWorld(self._plant_context, self._waist_body)
+        R = X_WP.rotation().matrix()
+        pitch = float(np.arctan2(R[0, 2], R[0, 0]))
+        rate = float(self._plant.EvalBodySpatialVelocityInWorld(
+            self._plant_context, self._waist_body).rotational()[1])
+        # The hip torque acts +tau on the leg and -tau on the pelvis.
+        u = np.zeros(self._nu)
+        u[self._actuator_row[f"{support_side}_hip"]] = (
+            c.trunk_kp * (pitch - c.trunk_pitch_rad) + c.trunk_kd * rate)
+        return u
+
+    @staticmethod
+    def gravity_torque(chain) -> np.ndarray:
+        """The chain torque that holds the weight: g(q) of eq. 1 = -tau_g (Drake's sign)."""
+        return -np.asarray(chain.gravity, dtype=float)
+
+    def _CalcDesiredHead(self, context, output: BasicVector):
+        memory = context.get_discrete_state(self._memory_state).get_value()
+        output.SetFromVector(memory[2:5])
+
+
+__all__ = [
+    "VlsController", "VlsControllerConfig", "sagittal_pose_error", "feedforward_torques",
+    "rotation_vector", "PAPER_PATTERN", "HIP_FEEDFORWARD_DIRECTIONS", "DESIRED_HEAD_RULES", "CONTROLLER_MODES",
+]
