@@ -45,12 +45,15 @@ Numerical conventions (all parameters with these defaults)
 ``rtol`` (default :data:`DEFAULT_RTOL` = 1e-9)
     Relative rank tolerance: a singular value counts as nonzero when
     ``sigma_k > rtol * sigma_ref``. For a pseudo-inverse and a general
-    matrix sigma_ref is the matrix's own largest singular value; for
-    Lambda_i = (J_i M^-1) P it is sigma_1(J_i M^-1), for the RM matrix
-    J_i (I - J_n^+ J_n) it is sigma_1(J_i) -- the matrix before the
-    null-space projection, so that a link the hand task freezes completely
-    (Lambda_i = 0 up to rounding) gets rank 0. The same rule (own sigma_1)
-    truncates every pseudo-inverse formed here. Exact zeros of
+    matrix sigma_ref is the matrix's own largest singular value. For
+    Lambda_i = (J_i M^-1) P it is max(sigma_1(J_i M^-1), sigma_1(J_n M^-1)),
+    for the RM matrix J_i (I - J_n^+ J_n) it is max(sigma_1(J_i),
+    sigma_1(J_n)): the matrices before the null-space projection, i.e. the
+    size of the robot's own mappings at this state. So a link that the hand
+    task freezes completely (Lambda_i = 0 up to rounding), or that cannot
+    move at all (J_i = 0 up to rounding, e.g. a point on a welded support
+    foot), gets rank 0 instead of a rank made of round-off. The same rule
+    (own sigma_1) truncates every pseudo-inverse formed here. Exact zeros of
     these matrices come out of floating point at about 1e-16 * sigma_1 (up to
     cond(M) * 1e-16 for a badly conditioned M), so 1e-9 separates them from
     genuinely small but nonzero singular values near a singular
@@ -417,17 +420,26 @@ def _spectral_norm(a: np.ndarray) -> np.ndarray:
 def drm_ellipsoid(J_i, J_n, M, *, scale: float = PAPER_SCALE, rtol: float = DEFAULT_RTOL) -> Ellipsoid:
     """The DRM ellipsoid of link i (eqs 17-19); its ``measure`` is the DRMM
     (eq 22) and its ``volume`` V_i (eq 23). Rank tolerance relative to
-    ``sigma_1(J_i M^-1)``."""
+    ``max(sigma_1(J_i M^-1), sigma_1(J_n M^-1))`` (module docstring)."""
+    J_i = _as_stack("J_i", J_i)
+    J_n = _as_stack("J_n", J_n)
+    M = _as_stack("M", M)
     matrix = dynamic_reconfiguration_matrix(J_i, J_n, M, rtol=rtol)
-    reference = _spectral_norm(link_dynamic_manipulability_matrix(J_i, M))
+    reference = np.maximum(
+        _spectral_norm(link_dynamic_manipulability_matrix(J_i, M)),
+        _spectral_norm(link_dynamic_manipulability_matrix(J_n, M)),
+    )
     return ellipsoid_of(matrix, scale=scale, rtol=rtol, reference_norm=reference)
 
 
 def rm_ellipsoid(J_i, J_n, *, scale: float = PAPER_SCALE, rtol: float = DEFAULT_RTOL) -> Ellipsoid:
     """The kinematic RM ellipsoid of link i; ``measure`` is the RMM. Rank
-    tolerance relative to ``sigma_1(J_i)``."""
+    tolerance relative to ``max(sigma_1(J_i), sigma_1(J_n))``."""
+    J_i = _as_stack("J_i", J_i)
+    J_n = _as_stack("J_n", J_n)
     matrix = reconfiguration_matrix(J_i, J_n, rtol=rtol)
-    return ellipsoid_of(matrix, scale=scale, rtol=rtol, reference_norm=_spectral_norm(_as_stack("J_i", J_i)))
+    reference = np.maximum(_spectral_norm(J_i), _spectral_norm(J_n))
+    return ellipsoid_of(matrix, scale=scale, rtol=rtol, reference_norm=reference)
 
 
 # ---------------------------------------------------------------------------
@@ -527,9 +539,12 @@ def evaluate(
     rm_matrix = J_links @ kin_projector[..., None, :, :]
 
     link_dm = ellipsoid_of(a_links, scale=scale, rtol=rtol)
-    drm = ellipsoid_of(drm_matrix, scale=scale, rtol=rtol, reference_norm=link_dm.singular_values[..., 0])
-    rm = ellipsoid_of(rm_matrix, scale=scale, rtol=rtol, reference_norm=_spectral_norm(J_links))
     task_dm = ellipsoid_of(a_task, scale=scale, rtol=rtol)
+    # rank references (module docstring): the link's matrix before projection or the task's, whichever is larger
+    drm_reference = np.maximum(link_dm.singular_values[..., 0], task_dm.singular_values[..., :1])
+    rm_reference = np.maximum(_spectral_norm(J_links), _spectral_norm(J_task)[..., None])
+    drm = ellipsoid_of(drm_matrix, scale=scale, rtol=rtol, reference_norm=drm_reference)
+    rm = ellipsoid_of(rm_matrix, scale=scale, rtol=rtol, reference_norm=rm_reference)
     yoshikawa = np.prod(float(scale) * task_dm.singular_values, axis=-1)
     return DrmEvaluation(
         drm=drm,

@@ -296,3 +296,20 @@ def test_bad_shapes_are_rejected():
         drm.dynamic_manipulability(np.ones((2, 3)), np.ones((3, 2)))
     with pytest.raises(ValueError, match="non-finite"):
         drm.ellipsoid_of(np.array([[np.nan, 0.0]]))
+
+
+def test_a_link_that_cannot_move_has_rank_zero_despite_round_off():
+    # A point fixed to the base (J_i = 0 up to round-off, as on a welded
+    # support foot): the rank reference is the robot's own scale (the task's
+    # J_n M^-1), so round-off-sized matrices count as zero.
+    rng = np.random.default_rng(8)
+    M, (_, J2, _, J4) = fourlink(paper_q(1.0, 1.2))
+    J_frozen = 1e-17 * rng.normal(size=(2, 4))
+    for e in (drm.drm_ellipsoid(J_frozen, J4, M), drm.rm_ellipsoid(J_frozen, J4)):
+        assert int(e.rank) == 0 and float(e.measure) == 0.0
+    ev = drm.evaluate(M, J4, np.stack([J_frozen, J2]))
+    assert ev.drm.rank.tolist() == [0, 2] and ev.rm.rank.tolist() == [0, 2]
+    assert float(ev.drmsi) == pytest.approx(float(ev.drm.volume[1]), rel=1e-12)
+    # a small but real motion (1e-6 of the arm's scale) still counts
+    J_small = 1e-6 * J2
+    assert int(drm.drm_ellipsoid(J_small, J4, M).rank) == 2

@@ -42,6 +42,10 @@ def main(argv=None) -> int:
         same = out.is_file() and out.read_text() == text
         print(f"{out}: {'up to date' if same else 'STALE'}")
         return 0 if same else 1
+    if not out.parent.is_dir():
+        print(f"error: output folder {out.parent} does not exist",
+              file=sys.stderr)
+        return 2
     tmp = out.with_name(out.name + ".tmp")
     tmp.write_text(text)
     tmp.replace(out)
