@@ -89,28 +89,40 @@ def _port_text(port) -> str:
     return f"{port.get_name()} [abstract]"
 
 
+def _is_empty(port) -> bool:
+    from pydrake.systems.framework import PortDataType
+
+    return port.get_data_type() == PortDataType.kVectorValued and port.size() == 0
+
+
 def describe_diagram(diagram) -> str:
     """One block per subsystem: its name and type, its input ports (with the
-    output each is wired to) and its output ports."""
+    output each is wired to) and its output ports. Zero-sized vector ports
+    (the plant's per-model-instance ports of instances without joints) are
+    counted, not listed."""
     sources = {}
     for (in_system, in_index), (out_system, out_index) in diagram.connection_map().items():
         sources[(in_system.get_name(), int(in_index))] = (
             f"{out_system.get_name()}.{out_system.get_output_port(int(out_index)).get_name()}")
-    exported = {}
-    for i in range(diagram.num_input_ports()):
-        for locator in diagram.GetInputPortLocators(diagram.get_input_port(i).get_index()):
-            system, index = locator
-            exported[(system.get_name(), int(index))] = f"(diagram input {diagram.get_input_port(i).get_name()})"
     lines = [f"diagram {diagram.get_name()!r}: {len(diagram.GetSystems())} systems"]
     for system in diagram.GetSystems():
         lines.append(f"{system.get_name()} ({type(system).__name__})")
+        empty = 0
         for i in range(system.num_input_ports()):
             port = system.get_input_port(i)
-            key = (system.get_name(), i)
-            source = sources.get(key) or exported.get(key) or "(not connected)"
+            if _is_empty(port):
+                empty += 1
+                continue
+            source = sources.get((system.get_name(), i), "(not connected)")
             lines.append(f"  in : {_port_text(port)} <- {source}")
         for i in range(system.num_output_ports()):
-            lines.append(f"  out: {_port_text(system.get_output_port(i))}")
+            port = system.get_output_port(i)
+            if _is_empty(port):
+                empty += 1
+                continue
+            lines.append(f"  out: {_port_text(port)}")
+        if empty:
+            lines.append(f"  ({empty} zero-sized ports not listed)")
     return "\n".join(lines) + "\n"
 
 

@@ -34,6 +34,7 @@ import sys
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+from types import MappingProxyType
 
 import numpy as np
 
@@ -46,12 +47,12 @@ __all__ = ["FourLinkSweep", "grid_angles_deg", "run_sweep", "write_outputs", "ma
 DEFAULT_RESOLUTION_DEG = 1.0
 JSON_NAME = "fourlink.json"
 NPZ_NAME = "fourlink_grid.npz"
-FIGURES = {
+FIGURES = MappingProxyType({
     "drmm_heatmap": "drmm_heatmap.png",
     "rmm_heatmap": "rmm_heatmap.png",
     "arm_at_drmm_max": "arm_at_drmm_max.png",
     "arm_at_rmm_max": "arm_at_rmm_max.png",
-}
+})
 INTERMEDIATE_LINK = 2  # the paper's Figs. 5-6 show link 2
 TASK_ROWS = ("x", "y")
 

@@ -27,7 +27,7 @@ from pydrake.multibody.plant import (
     AddMultibodyPlant, MultibodyPlantConfig)
 from pydrake.multibody.tree import PdControllerGains, SpatialInertia, UnitInertia
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+from pydrake.systems.primitives import LogVectorOutput
 
 from diagrams.scenario import Scenario, validate_scenario
 from models.humanoid import add_ground, add_humanoid, load_humanoid_params, standing_positions
@@ -127,31 +127,23 @@ def build_walking_diagram(scenario: Scenario, *, meshcat=None):
     plant.RegisterVisualGeometry(target_body, RigidTransform(), Box(size, size, size),
                                  "vls_target_visual", np.array([0.9, 0.1, 0.1, 1.0]))
 
-    # Posture PD (augmented mode, switch): Drake's implicit joint PD gains.
+    # Drake's implicit joint PD (augmented mode switches): posture joints at
+    # posture_pd gains, both hips at trunk gains (trunk_upright). The
+    # controller drives the desired state.
     ctrl = scenario.controller
-    posture_joints = tuple(ctrl.posture_pd_joints) if ctrl.uses("posture_pd") else ()
-    for name in posture_joints:
-        joint = plant.GetJointByName(name, humanoid.model_instance)
-        actuator = plant.GetJointActuatorByName(name, humanoid.model_instance)
-        assert actuator.joint().index() == joint.index()
-        actuator.set_controller_gains(
-            PdControllerGains(p=ctrl.posture_pd_kp, d=ctrl.posture_pd_kd))
+    pd_gains = {}
+    if ctrl.uses("posture_pd"):
+        for name in ctrl.posture_pd_joints:
+            pd_gains[name] = PdControllerGains(p=ctrl.posture_pd_kp, d=ctrl.posture_pd_kd)
+    if ctrl.uses("trunk_upright"):
+        for name in ("left_hip", "right_hip"):
+            pd_gains[name] = PdControllerGains(p=ctrl.trunk_kp, d=ctrl.trunk_kd)
+    for name, gains in pd_gains.items():
+        plant.GetJointActuatorByName(name, humanoid.model_instance).set_controller_gains(gains)
+    posture_joints = tuple(pd_gains)
 
     plant.Finalize()
     initial_state = _initial_state(plant, humanoid, scenario)
-
-    if posture_joints:
-        # Desired state of the PD: the initial joint angles, zero velocity, in
-        # actuator order (entries of actuators without gains are ignored).
-        q0 = initial_state[:plant.num_positions(humanoid.model_instance)]
-        context = plant.CreateDefaultContext()
-        plant.SetPositions(context, humanoid.model_instance, q0)
-        indices = plant.GetJointActuatorIndices(humanoid.model_instance)
-        qd = [plant.get_joint_actuator(i).joint().GetOnePosition(context) for i in indices]
-        desired = builder.AddNamedSystem(
-            "posture_desired_state", ConstantVectorSource(np.concatenate([qd, np.zeros(len(qd))])))
-        builder.Connect(desired.get_output_port(),
-                        plant.get_desired_state_input_port(humanoid.model_instance))
 
     # Pose sensor: target pose in the head camera frame (eq. 30's H_T_R).
     sensor_config = scenario.pose_sensor
@@ -188,6 +180,9 @@ def build_walking_diagram(scenario: Scenario, *, meshcat=None):
                     controller.GetInputPort("gait_report"))
     builder.Connect(plant.get_state_output_port(), controller.GetInputPort("state"))
     builder.Connect(controller.GetOutputPort("actuation"), plant.get_actuation_input_port())
+    if posture_joints:
+        builder.Connect(controller.GetOutputPort("pd_desired_state"),
+                        plant.get_desired_state_input_port(humanoid.model_instance))
 
     # DRM monitor (helper E): add here, fed by plant.get_state_output_port()
     # and gait_state.GetOutputPort("gait_report"); put it in handles.extras.

@@ -32,6 +32,7 @@ construction or given per call (it changes when the support leg changes).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Sequence
 
 import numpy as np
@@ -41,7 +42,7 @@ from systems.drm import DEFAULT_RTOL, PAPER_SCALE, DrmEvaluation, evaluate
 
 __all__ = ["ROW_INDEX", "LinkPoint", "DrmMatrices", "row_indices", "DrmEvaluator"]
 
-ROW_INDEX = {
+ROW_INDEX = MappingProxyType({
     "rx": 0,
     "ry": 1,
     "rz": 2,
@@ -51,8 +52,8 @@ ROW_INDEX = {
     "x": 3,
     "y": 4,
     "z": 5,
-}
-"""Row of Drake's 6 x nv spatial-velocity Jacobian for each row name."""
+})
+"""Row of Drake's 6 x nv spatial-velocity Jacobian for each row name (read-only)."""
 
 
 def row_indices(rows: Sequence[str]) -> tuple[int, ...]:

@@ -58,7 +58,6 @@ Units: Lambda_i maps a torque [N m] to an acceleration [m/s^2], so a radius is
 (m/s)/(rad/s) = m). Only the drawing scale turns radii into metres.
 """
 
-from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
@@ -278,6 +277,13 @@ class DrmSample:
         ])
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of (L, 3) arrays (cheaper than np.cross on small stacks)."""
+    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
+                     a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
+
+
 def principal_frames(axes_W: np.ndarray) -> np.ndarray:
     """Right-handed rotations (L, 3, 3) whose leading columns are ``axes_W``.
 
@@ -289,33 +295,34 @@ def principal_frames(axes_W: np.ndarray) -> np.ndarray:
     R[:, :, :p] = axes_W
     if p == 1:
         a = axes_W[:, :, 0]
-        # Any unit vector perpendicular to a: cross with the world axis least aligned with it.
+        # A unit vector perpendicular to a: cross with the world axis least aligned with it.
         helper = np.eye(3)[np.argmin(np.abs(a), axis=1)]
-        b = np.cross(a, helper)
+        b = _cross(a, helper)
         R[:, :, 1] = b / np.linalg.norm(b, axis=1, keepdims=True)
         p = 2
     if p == 2:
-        R[:, :, 2] = np.cross(R[:, :, 0], R[:, :, 1])
+        R[:, :, 2] = _cross(R[:, :, 0], R[:, :, 1])
     else:
         flip = np.linalg.det(R) < 0
         R[flip, :, 2] *= -1.0
     return R
 
 
-def shape_index_fixed_dimensions(ellipsoids, dimensions) -> float:
+def shape_index_fixed_dimensions(ellipsoids, dimensions, ball_volumes=None) -> float:
     """``W = sum_i a_i V_i`` with fixed dimensions d_i (eq. 25-26, a_i = 1 [1/m^d_i]).
 
     ``V_i = c_{d_i} prod_{j=1..d_i} (scale sigma_ij)`` over the d_i largest
     singular values, 0 when rank_i < d_i (the ellipsoid has collapsed below
     its nominal dimension), for the links on the last axis of ``ellipsoids``
-    (a systems.drm.Ellipsoid stack).
+    (a systems.drm.Ellipsoid stack). ``ball_volumes``: c_{d_i}, if precomputed.
     """
     d = np.asarray(dimensions, dtype=int)
     sigma = ellipsoids.scale * ellipsoids.singular_values  # (L, k)
     k = sigma.shape[-1]
     use = np.arange(k)[None, :] < d[:, None]
     product = np.where(use, sigma, 1.0).prod(axis=-1)
-    volume = np.where(ellipsoids.rank >= d, unit_ball_volume(d) * product, 0.0)
+    ball = unit_ball_volume(d) if ball_volumes is None else ball_volumes
+    volume = np.where(ellipsoids.rank >= d, ball * product, 0.0)
     return float(np.sum(volume))
 
 
@@ -359,6 +366,7 @@ class HumanoidDrmEvaluator:
                 plant, task=task, links=links, rows=p.task_rows, link_rows=p.link_rows,
                 scale=p.scale, rtol=p.rtol)
         self._dims = p.nominal_dimensions()
+        self._ball = None if self._dims is None else unit_ball_volume(self._dims)
         # Embeds the link rows into world 3-vectors: E (3 x p).
         self._E = np.zeros((3, len(p.link_rows)))
         for j, row in enumerate(p.link_rows):
@@ -412,8 +420,8 @@ class HumanoidDrmEvaluator:
         if self._dims is None:
             drmsi, rmsi = float(result.drmsi), float(result.rmsi)
         else:
-            drmsi = shape_index_fixed_dimensions(result.drm, self._dims)
-            rmsi = shape_index_fixed_dimensions(result.rm, self._dims)
+            drmsi = shape_index_fixed_dimensions(result.drm, self._dims, self._ball)
+            rmsi = shape_index_fixed_dimensions(result.rm, self._dims, self._ball)
         return DrmSample(
             time=float(time),
             support_side=support_side,

@@ -121,19 +121,22 @@ class VlsControllerConfig:
     # feed-forward hip torque, as a human leg does; True makes it weightless,
     # and tau_t5 = 20 N m then kicks it up to the hip limit.
     gravity_compensation_swing_leg: bool = False
-    # Switch (augmented mode only): keep the pelvis (waist body) upright by a
-    # pitch PD applied at the support hip (the hip reacts the moment on the
-    # support leg, which the ground holds: the classical stance-hip trunk
-    # control). Reason: the head task constrains 3 of 17 coordinates; with
-    # gravity compensated, the cheapest way for Kp to move the head forward is
-    # to fold the body at the hips (the pelvis pitches forward until the
-    # robot jackknifes). Not through the support ankle: an ankle torque beyond
-    # what the sole's support polygon can react tips the 1.1 kg foot, and a
-    # 3 ms PD through that light link oscillates (Kd T / I > 2). The PD sees
-    # the pelvis + trunk inertia (several kg m^2).
+    # Switch (augmented mode only): keep the pelvis (waist body) upright with
+    # Drake's implicit joint PD on the support hip (the classical stance-hip
+    # trunk control: the hip reacts the moment on the support leg, which the
+    # ground holds). The controller sets the hip's desired state every update
+    # so that the PD torque is trunk_kp (pitch - trunk_pitch_rad) + trunk_kd
+    # pitch_rate of the pelvis; the swing hip (same gains, fixed before
+    # Finalize) gets its own sampled state as desired state, so its PD only
+    # acts within one control period. Reason: the head task constrains 3 of
+    # 17 coordinates; the cheapest way for Kp to move the head forward is to
+    # fold the body at the hips until the robot jackknifes. Why implicit: the
+    # same PD written in this 3 ms system oscillates and diverges (the light
+    # pelvis, Kd T / I > 2), measured.
     trunk_upright: bool = False
-    # Pelvis pitch stiffness [N·m/rad] and damping [N·m·s/rad] of trunk_upright.
+    # Pelvis pitch stiffness of trunk_upright [N·m/rad].
     trunk_kp: float = 400.0
+    # Pelvis pitch damping of trunk_upright [N·m·s/rad].
     trunk_kd: float = 60.0
     # Desired world pitch of the pelvis [rad] (positive = leaning forward).
     trunk_pitch_rad: float = 0.0
@@ -265,6 +268,15 @@ class VlsController(LeafSystem):
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=config.control_period_s, offset_sec=0.0, update=self._Update)
 
+        # Drake joint PD desired state (posture_pd / trunk_upright), and the
+        # initial joint angles it holds the posture joints at.
+        self._joints = {name: plant.GetJointByName(name, humanoid.model_instance)
+                        for name in self._actuator_row}
+        self._pd_state = None
+        if config.uses("posture_pd") or config.uses("trunk_upright"):
+            self._q0_state = self.DeclareDiscreteState(nu)
+            self._pd_state = self.DeclareDiscreteState(2 * nu)
+            self.DeclareStateOutputPort("pd_desired_state", self._pd_state)
         self._actuation_output = self.DeclareStateOutputPort("actuation", self._actuation_state)
         self._head_error_output = self.DeclareStateOutputPort("head_error", self._error_state)
         self._torque_terms_output = self.DeclareStateOutputPort("torque_terms", self._terms_state)
@@ -313,6 +325,14 @@ class VlsController(LeafSystem):
         memory = np.array([x_ref, float(report.exchange_count), x_ref,
                            c.desired_head_height_m, c.desired_head_pitch_rad])
         discrete_state.get_mutable_vector(self._memory_state).SetFromVector(memory)
+        if self._pd_state is not None:
+            q = self._plant.GetPositions(self._plant_context)
+            q0 = np.zeros(self._nu)
+            for name, row in self._actuator_row.items():
+                q0[row] = q[self._joints[name].position_start()]
+            discrete_state.get_mutable_vector(self._q0_state).SetFromVector(q0)
+            discrete_state.get_mutable_vector(self._pd_state).SetFromVector(
+                self.pd_desired_state(report, q0))
         self._Compute(context, discrete_state, memory)
 
     def _Update(self, context, discrete_state):
@@ -372,8 +392,10 @@ class VlsController(LeafSystem):
             u += u_g
             tau_g_norm = float(np.linalg.norm(u_g))
 
-        if c.uses("trunk_upright"):
-            u += self.trunk_torque(report.support_side)
+        if self._pd_state is not None:
+            q0 = context.get_discrete_state(self._q0_state).get_value()
+            discrete_state.get_mutable_vector(self._pd_state).SetFromVector(
+                self.pd_desired_state(report, q0))
 
         discrete_state.get_mutable_vector(self._actuation_state).SetFromVector(u)
         discrete_state.get_mutable_vector(self._error_state).SetFromVector(dpsi)
@@ -383,19 +405,33 @@ class VlsController(LeafSystem):
         memory[2:5] = [x_d, c.desired_head_height_m, c.desired_head_pitch_rad]
         discrete_state.get_mutable_vector(self._memory_state).SetFromVector(memory)
 
-    def trunk_torque(self, support_side: str) -> np.ndarray:
-        """Pelvis-upright PD torque on the support hip (actuation vector)."""
+    def pd_desired_state(self, report, q0) -> np.ndarray:
+        """Desired [q; v] (actuator order) for Drake's joint PD (posture_pd, trunk_upright)."""
         c = self._config
-        X_WP = self._plant.EvalBodyPoseInWorld(self._plant_context, self._waist_body)
-        R = X_WP.rotation().matrix()
-        pitch = float(np.arctan2(R[0, 2], R[0, 0]))
-        rate = float(self._plant.EvalBodySpatialVelocityInWorld(
-            self._plant_context, self._waist_body).rotational()[1])
-        # The hip torque acts +tau on the leg and -tau on the pelvis.
-        u = np.zeros(self._nu)
-        u[self._actuator_row[f"{support_side}_hip"]] = (
-            c.trunk_kp * (pitch - c.trunk_pitch_rad) + c.trunk_kd * rate)
-        return u
+        nu = self._nu
+        desired = np.zeros(2 * nu)
+        q = self._plant.GetPositions(self._plant_context)
+        v = self._plant.GetVelocities(self._plant_context)
+        for name, row in self._actuator_row.items():
+            joint = self._joints[name]
+            desired[row] = q0[row]
+            if c.uses("trunk_upright") and name in ("left_hip", "right_hip"):
+                # Swing hip: its own state (the PD is inactive at the sample).
+                desired[row] = q[joint.position_start()]
+                desired[nu + row] = v[joint.velocity_start()]
+        if c.uses("trunk_upright"):
+            X_WP = self._plant.EvalBodyPoseInWorld(self._plant_context, self._waist_body)
+            R = X_WP.rotation().matrix()
+            pitch = float(np.arctan2(R[0, 2], R[0, 0]))
+            rate = float(self._plant.EvalBodySpatialVelocityInWorld(
+                self._plant_context, self._waist_body).rotational()[1])
+            # Thigh pitch = pelvis pitch + hip angle; desired hip angle keeps the
+            # thigh where it is and brings the pelvis to trunk_pitch_rad.
+            joint = self._joints[f"{report.support_side}_hip"]
+            row = self._actuator_row[f"{report.support_side}_hip"]
+            desired[row] = q[joint.position_start()] + pitch - c.trunk_pitch_rad
+            desired[nu + row] = v[joint.velocity_start()] + rate
+        return desired
 
     @staticmethod
     def gravity_torque(chain) -> np.ndarray:

@@ -76,11 +76,15 @@ class GaitScenes:
         for a floor made of two boxes with their tops at z = 0, the half y < 0 (under the right
         foot) with friction 0.7 and the half y > 0 (under the left foot) with this friction:
         a slippery patch on which the left foot slides (same contact stiffness and relaxation
-        time as the project's ground)."""
+        time as the project's ground).
+    body_collision: also give the head (its sphere) and the upper body (two spheres along its
+        axis) collision geometry, so that a robot that falls touches the floor with them (the
+        project's model has collision geometry on the feet only)."""
 
     def __init__(self, gait_params: Mapping[str, GaitStateParams], *, time_step: float = 1e-3,
                  leg_gains: Mapping[str, tuple[float, float]] | None = None,
-                 trunk_gains=(2000.0, 50.0), arm_gains=(200.0, 5.0), left_floor_friction: float | None = None):
+                 trunk_gains=(2000.0, 50.0), arm_gains=(200.0, 5.0), left_floor_friction: float | None = None,
+                 body_collision: bool = False):
         builder = DiagramBuilder()
         config = MultibodyPlantConfig(
             time_step=time_step, discrete_contact_approximation="sap", contact_model="point")
@@ -100,6 +104,17 @@ class GaitScenes:
                     plant.world_body(), RigidTransform([0.0, y_center, -0.5]), Box(20.0, 10.0, 1.0), name,
                     properties)
         instance = humanoid.model_instance
+        if body_collision:
+            table = humanoid.params
+            properties = ProximityProperties()
+            AddContactMaterial(dissipation=table.hunt_crossley_dissipation,
+                               point_stiffness=table.point_contact_stiffness,
+                               friction=CoulombFriction(0.7, 0.7), properties=properties)
+            properties.AddProperty("material", "relaxation_time", table.relaxation_time)
+            for body_name, z, radius in (("head", 0.12, 0.12), ("upper_body", 0.1, 0.1), ("upper_body", 0.3, 0.1)):
+                plant.RegisterCollisionGeometry(
+                    plant.GetBodyByName(body_name, instance), RigidTransform([0.0, 0.0, z]), Sphere(radius),
+                    f"{body_name}_test_collision_{z}", properties)
         for name in humanoid.actuated_joint_names:
             actuator = plant.GetJointActuatorByName(name, instance)
             if any(name.endswith(leg) for leg in LEG_JOINTS):

@@ -48,13 +48,14 @@ def test_notebook_executes_with_a_short_horizon(path, tmp_path, monkeypatch):
         monkeypatch.setenv(name, value)
     monkeypatch.setenv("MPLBACKEND", "Agg")
     notebook = nbformat.read(path, as_version=4)
-    # Appended probe (in memory only): the kernel is this interpreter.
-    notebook.cells.append(nbformat.v4.new_code_cell("import sys; print(sys.executable)"))
+    # Appended probe (in memory only): the kernel runs in this environment
+    # (sys.prefix is the venv's, not the base interpreter's).
+    notebook.cells.append(nbformat.v4.new_code_cell("import sys; print(sys.prefix)"))
     client = NotebookClient(notebook, kernel_name="python3", timeout=300,
                             resources={"metadata": {"path": str(tmp_path)}})
     client.execute()
     probe = notebook.cells[-1].outputs[0]["text"].strip()
-    assert Path(probe).resolve() == Path(sys.executable).resolve()
+    assert probe == sys.prefix
     errors = [o for c in notebook.cells if c.cell_type == "code" for o in c.outputs
               if o.get("output_type") == "error"]
     assert not errors

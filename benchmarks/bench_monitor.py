@@ -1,0 +1,115 @@
+"""Benchmark: the DRM monitor's cost per evaluation, and the walk with the
+monitor sampling every 3 ms against the same walk without it, in one run.
+
+    python benchmarks/bench_monitor.py [--scenario default] [--duration 3] [--evaluations 300]
+
+Prints (and with --json PATH writes) the wall time per monitor evaluation
+(support-rooted chain + DRM/RM of every intermediate point + ellipsoid
+frames), split into its parts, and the real-time factor of the walking
+diagram without and with the monitor. Target (issue 5): the monitor no more
+than doubles the walk's cost, i.e. wall(with) / wall(without) <= 2.
+"""
+
+import argparse
+import json
+import sys
+import time
+
+import numpy as np
+
+
+def _walk(scenario, duration_s: float, monitor: bool):
+    from pydrake.systems.analysis import Simulator
+
+    from diagrams.walking import build_walking_diagram
+
+    scenario.drm_monitor.enabled = monitor
+    diagram, handles = build_walking_diagram(scenario)
+    simulator = Simulator(diagram)
+    root = simulator.get_mutable_context()
+    handles.set_initial_state(root)
+    simulator.Initialize()
+    start = time.perf_counter()
+    simulator.AdvanceTo(duration_s)
+    wall = time.perf_counter() - start
+    return wall, handles, root
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--scenario", default="default")
+    parser.add_argument("--duration", type=float, default=3.0, help="simulated seconds per walk")
+    parser.add_argument("--evaluations", type=int, default=300, help="monitor evaluations timed")
+    parser.add_argument("--json", default=None, help="also write the numbers to this JSON file")
+    args = parser.parse_args(argv)
+
+    from diagrams.scenario import load_scenario
+
+    # Walks: without, then with the monitor (same scenario, same duration).
+    wall_without, _, _ = _walk(load_scenario(args.scenario), args.duration, monitor=False)
+    wall_with, handles, root = _walk(load_scenario(args.scenario), args.duration, monitor=True)
+    monitor = handles.extras["drm_monitor"]
+    samples = int(round(args.duration / monitor.params.period_s)) + 1
+
+    # Per evaluation, on states logged along the walk (both support cases).
+    plant, humanoid = handles.plant, handles.humanoid
+    state_log = handles.loggers["state"].FindLog(root)
+    gait_log = handles.loggers["gait_vector"].FindLog(root)
+    x = state_log.data().T
+    gait = gait_log.data().T
+    k_gait = np.clip(np.searchsorted(gait_log.sample_times(), state_log.sample_times(), side="right") - 1,
+                     0, len(gait) - 1)
+    picks = np.linspace(0, len(x) - 1, args.evaluations).astype(int)
+    context = plant.CreateDefaultContext()
+    evaluator = monitor.evaluator
+    support_rooted = handles.support_rooted
+    cases = []
+    for k in picks:
+        g = gait[k_gait[k]]
+        cases.append((x[k], "left" if g[1] > 0.5 else "right", bool(g[4] > 0.5)))
+
+    def timed(fn) -> float:
+        start = time.perf_counter()
+        for state, side, toe in cases:
+            plant.SetPositionsAndVelocities(context, humanoid.model_instance, state)
+            fn(side, toe)
+        return (time.perf_counter() - start) / len(cases)
+
+    per_eval = timed(lambda side, toe: evaluator.Evaluate(context, side, toe))
+    per_chain = timed(lambda side, toe: support_rooted.Calc(context, side, toe))
+    per_matrices = timed(lambda side, toe: evaluator.CalcMatrices(context, side, toe))
+    per_set = timed(lambda side, toe: None)
+
+    result = {
+        "scenario": args.scenario,
+        "simulated_s": args.duration,
+        "monitor_period_s": monitor.params.period_s,
+        "monitor_samples_per_walk": samples,
+        "wall_without_monitor_s": wall_without,
+        "wall_with_monitor_s": wall_with,
+        "realtime_factor_without": args.duration / wall_without,
+        "realtime_factor_with": args.duration / wall_with,
+        "cost_ratio_with_over_without": wall_with / wall_without,
+        "monitor_evaluation_ms": 1e3 * (per_eval - per_set),
+        "support_rooted_chain_ms": 1e3 * (per_chain - per_set),
+        "chain_plus_jacobians_ms": 1e3 * (per_matrices - per_set),
+        "monitor_share_of_walk_estimate": samples * (per_eval - per_set) / wall_with,
+    }
+    print(f"walk, {args.duration:g} s of '{args.scenario}':")
+    print(f"  without monitor: wall {wall_without:6.2f} s  real-time factor {result['realtime_factor_without']:.3f}")
+    print(f"  with monitor   : wall {wall_with:6.2f} s  real-time factor {result['realtime_factor_with']:.3f}"
+          f"  (every {1e3 * monitor.params.period_s:g} ms, {samples} samples)")
+    print(f"  cost ratio with / without: {result['cost_ratio_with_over_without']:.2f} (target <= 2)")
+    print(f"monitor evaluation: {result['monitor_evaluation_ms']:.3f} ms "
+          f"(support-rooted chain {result['support_rooted_chain_ms']:.3f} ms, "
+          f"chain + Jacobians {result['chain_plus_jacobians_ms']:.3f} ms, "
+          f"over {len(cases)} logged states)")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(result, f, indent=2)
+            f.write("\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,104 @@
+"""Typed scenario: every shipped file loads, round trip, bad files rejected naming the key."""
+
+import dataclasses
+import subprocess
+import sys
+
+import pytest
+
+from diagrams.scenario import (
+    SCENARIO_DIR, Scenario, ScenarioError, dump_scenario, load_scenario,
+    load_scenario_from_string)
+
+SHIPPED = ("default", "high_gain", "middle_gain", "low_gain", "paper_exact")
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_shipped_scenarios_load_and_round_trip(name):
+    scenario = load_scenario(name)
+    assert isinstance(scenario, Scenario)
+    again = load_scenario_from_string(dump_scenario(scenario))
+    assert again == scenario
+    assert dataclasses.asdict(again) == dataclasses.asdict(scenario)
+
+
+def test_paper_gains_and_modes():
+    assert load_scenario("default").controller.kp == [20.0, 290.0, 1100.0]
+    assert load_scenario("high_gain").controller.kp == [20.0, 290.0, 1100.0]
+    assert load_scenario("middle_gain").controller.kp == [20.0, 290.0, 950.0]
+    assert load_scenario("low_gain").controller.kp == [20.0, 290.0, 900.0]
+    paper = load_scenario("paper_exact").controller
+    assert paper.mode == "paper"
+    assert (paper.hip_feedforward_amplitude_nm, paper.waist_feedforward_amplitude_nm,
+            paper.feedforward_period_s, paper.control_period_s) == (20.0, 50.0, 1.85, 3e-3)
+
+
+def test_every_field_is_commented():
+    # Every dataclass field carries a comment line right above it in the source.
+    import inspect
+
+    import diagrams.scenario as module
+    import systems.vls_controller as controller_module
+
+    for mod in (module, controller_module):
+        for obj in vars(mod).values():
+            if not (dataclasses.is_dataclass(obj) and isinstance(obj, type)):
+                continue
+            if obj.__module__ != mod.__name__ or obj.__name__.startswith("_"):
+                continue
+            class_source = inspect.getsource(obj).splitlines()
+            for f in dataclasses.fields(obj):
+                line = next(i for i, text in enumerate(class_source)
+                            if text.strip().startswith(f"{f.name}:"))
+                assert class_source[line - 1].strip().startswith("#"), f"{obj.__name__}.{f.name}"
+
+
+@pytest.mark.parametrize("text,key", [
+    ("controller: {kpp: [1, 2, 3]}", "controller.kpp"),
+    ("bogus: 1", "bogus"),
+    ("controller: {kp: abc}", "controller.kp"),
+    ("controller: {kp: [1, x, 2]}", "controller.kp[1]"),
+    ("plant_time_step_s: fast", "plant_time_step_s"),
+    ("initial: {knee_flexion_rad: true}", "initial.knee_flexion_rad"),
+    ("controller: {mode: 3}", "controller.mode"),
+    ("controller: {kp: [20, 290, -1100]}", "controller.kp[2]"),
+    ("controller: {kp: [20, 290]}", "controller.kp"),
+    ("controller: {mode: magic}", "controller.mode"),
+    ("controller: {desired_head_rule: teleport}", "controller.desired_head_rule"),
+    ("pose_sensor: {latency_s: 0.01}", "pose_sensor.latency_s"),
+    ("pose_sensor: {sample_period_s: 0.01, latency_s: 0.015}", "pose_sensor.latency_s"),
+    ("plant_time_step_s: -0.001", "plant_time_step_s"),
+])
+def test_bad_scenarios_name_the_key(text, key):
+    with pytest.raises(ScenarioError) as info:
+        load_scenario_from_string(text)
+    assert f"'{key}'" in str(info.value)
+    assert "\n" not in str(info.value)
+
+
+def test_bad_file_and_unknown_name(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("controller:\n  kp: [20, 290, -5]\n")
+    with pytest.raises(ScenarioError, match=r"bad.yaml: scenario key 'controller.kp\[2\]'"):
+        load_scenario(str(bad))
+    with pytest.raises(ScenarioError, match="unknown scenario 'nope'"):
+        load_scenario("nope")
+    assert (SCENARIO_DIR / "default.yaml").is_file()
+
+
+def test_cli_rejects_bad_scenario_cleanly(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("controller: {kpp: 1}\n")
+    out = tmp_path / "out"
+    result = subprocess.run(
+        [sys.executable, "-m", "diagrams.walk_cli", "--scenario", str(bad), "--duration", "1",
+         "--out", str(out)], capture_output=True, text=True)
+    assert result.returncode == 2
+    assert result.stderr.strip().splitlines() == [
+        "error: bad.yaml: scenario key 'controller.kpp': unknown key"]
+    assert not out.exists()
+    out.mkdir()
+    result = subprocess.run(
+        [sys.executable, "-m", "diagrams.walk_cli", "--duration", "1", "--out", str(out)],
+        capture_output=True, text=True)
+    assert result.returncode == 2 and "exists" in result.stderr and "--force" in result.stderr

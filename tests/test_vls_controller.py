@@ -1,0 +1,204 @@
+"""VlsController against eq. 30-33 computed independently (welded reference models)."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import JacobianWrtVariable
+
+from models.humanoid import add_humanoid, standing_positions
+from systems.gait_state import GaitStateParams, initial_report
+from systems.support_rooted import SupportRootedDynamics
+from systems.vls_controller import (
+    VlsController, VlsControllerConfig, feedforward_torques, sagittal_pose_error)
+
+X_WR = RigidTransform([6.0, 0.0, 1.55])
+
+
+@pytest.fixture(scope="module")
+def free_model():
+    plant = MultibodyPlant(time_step=1e-3)
+    humanoid = add_humanoid(plant)
+    plant.Finalize()
+    return plant, humanoid, SupportRootedDynamics(plant, humanoid)
+
+
+def _posture(plant, humanoid):
+    """A generic standing posture (bent knees, arms and trunk off zero), both soles flat."""
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, standing_positions(plant, humanoid, knee=0.4))
+    for name, angle in (("waist_pitch", 0.1), ("upper_body_pitch", -0.05), ("neck", 0.08),
+                        ("waist_roll", 0.05), ("left_shoulder", -0.3), ("right_elbow", -0.4)):
+        joint = plant.GetJointByName(name)
+        joint.set_angle(context, angle)
+    rng = np.random.default_rng(1)
+    plant.SetVelocities(context, 0.1 * rng.standard_normal(plant.num_velocities()))
+    return context
+
+
+def _controller(plant, humanoid, support_rooted, config, report, context, X_HR, t):
+    controller = VlsController(plant=plant, humanoid=humanoid, support_rooted=support_rooted,
+                               config=config, X_WR=X_WR, gait_report_model=report)
+    c = controller.CreateDefaultContext()
+    controller.GetInputPort("X_HR").FixValue(c, AbstractValue.Make(X_HR))
+    controller.GetInputPort("gait_report").FixValue(c, AbstractValue.Make(report))
+    controller.GetInputPort("state").FixValue(c, plant.GetPositionsAndVelocities(context))
+    c.SetTime(t)
+    # The initialization event sets the rule memory and computes the first sample.
+    controller.ExecuteInitializationEvents(c)
+    return controller, c
+
+
+def _report(support, t1=0.0, toe_pivot=False):
+    base = initial_report(GaitStateParams(initial_support_side=support))
+    return dataclasses.replace(base, support_side=support,
+                               swing_side="left" if support == "right" else "right",
+                               t1=t1, toe_pivot=toe_pivot)
+
+
+def _reference_jacobian(plant, humanoid, context, support, toe_pivot):
+    """Head (pitch, x, z) Jacobian of a separately built model rooted at the support foot."""
+    ref = MultibodyPlant(time_step=0.0)
+    ref_h = add_humanoid(ref, weld_foot=support, toe_pivot=toe_pivot)
+    ref.Finalize()
+    rc = ref.CreateDefaultContext()
+    for name in humanoid.actuated_joint_names:
+        ref.GetJointByName(name).set_angle(rc, plant.GetJointByName(name).get_angle(context))
+    head = ref.GetBodyByName("head")
+    J = ref.CalcJacobianSpatialVelocity(rc, JacobianWrtVariable.kV, head.body_frame(),
+                                        np.zeros(3), ref.world_frame(), ref.world_frame())
+    J = J[[1, 3, 5], :]
+    names = list(humanoid.actuated_joint_names) + (["toe_pivot"] if toe_pivot else [])
+    columns = {n: ref.GetJointByName(n).velocity_start() for n in names}
+    # The welded model's world differs from the free one by a translation only
+    # (both soles flat): rows (pitch, x, z) in world axes are the same.
+    return J, columns
+
+
+def _paper_dpsi(plant, context, config):
+    """dpsi from the plant's own head pose and the desired pose, without the sensor path."""
+    head = plant.GetBodyByName("head")
+    X_WH = plant.EvalBodyPoseInWorld(context, head)
+    x_d = X_WH.translation()[0] + config.desired_head_lead_m
+    R_WHd = RotationMatrix.MakeYRotation(config.desired_head_pitch_rad)
+    R_err = R_WHd.multiply(X_WH.rotation().inverse())  # H -> Hd, world axes
+    aa = R_err.ToAngleAxis()
+    w = aa.axis() * aa.angle()
+    p_err = np.array([x_d, 0.0, config.desired_head_height_m]) - X_WH.translation()
+    return np.array([w[1], p_err[0], p_err[2]]), X_WH
+
+
+@pytest.mark.parametrize("support,toe_pivot", [("right", False), ("left", False), ("right", True)])
+def test_head_torque_matches_eq31_with_reference_jacobian(free_model, support, toe_pivot):
+    plant, humanoid, support_rooted = free_model
+    context = _posture(plant, humanoid)
+    config = VlsControllerConfig(
+        mode="paper", kp=[20.0, 290.0, 1100.0], desired_head_rule="fixed",
+        desired_head_lead_m=0.12, desired_head_height_m=1.50, desired_head_pitch_rad=0.05,
+        hip_feedforward_amplitude_nm=0.0, waist_feedforward_amplitude_nm=0.0)
+    dpsi, X_WH = _paper_dpsi(plant, context, config)
+    X_HR = X_WH.inverse().multiply(X_WR)
+    controller, c = _controller(plant, humanoid, support_rooted, config,
+                                _report(support, toe_pivot=toe_pivot), context, X_HR, 0.0)
+    np.testing.assert_allclose(controller.GetOutputPort("head_error").Eval(c), dpsi, atol=1e-10)
+
+    J, columns = _reference_jacobian(plant, humanoid, context, support, toe_pivot)
+    tau = J.T @ (np.array(config.kp) * dpsi)
+    u = controller.GetOutputPort("actuation").Eval(c)
+    assert np.abs(u).max() > 5.0  # a real lifting torque, not a trivial zero
+    for index in plant.GetJointActuatorIndices(humanoid.model_instance):
+        actuator = plant.get_joint_actuator(index)
+        expected = tau[columns[actuator.joint().name()]]
+        assert u[actuator.input_start()] == pytest.approx(expected, abs=1e-8), actuator.name()
+    # The swing leg is not between the support foot and the head: no torque.
+    swing = "left" if support == "right" else "right"
+    for joint in ("hip", "knee", "ankle"):
+        row = plant.GetJointActuatorByName(f"{swing}_{joint}").input_start()
+        assert u[row] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_pose_error_frame_and_sign():
+    # Desired head 0.1 m ahead and 0.2 m above the head, same orientation;
+    # the head pitched by 0.3 rad: the error in world axes is (-0.3, 0.1, 0.2).
+    X_WH = RigidTransform(RotationMatrix.MakeYRotation(0.3), [1.0, 0.2, 1.3])
+    X_WHd = RigidTransform(RotationMatrix(), [1.1, 0.2, 1.5])
+    X_WR_tilted = RigidTransform(RollPitchYaw(0.0, 0.0, 0.4), [5.0, 1.0, 1.0])
+    X_HR = X_WH.inverse().multiply(X_WR_tilted)
+    X_HdR = X_WHd.inverse().multiply(X_WR_tilted)
+    dpsi = sagittal_pose_error(X_HR, X_HdR, X_WR_tilted.rotation())
+    np.testing.assert_allclose(dpsi, [-0.3, 0.1, 0.2], atol=1e-12)
+
+
+def test_feedforward_timing_and_signs(free_model):
+    plant, humanoid, support_rooted = free_model
+    context = _posture(plant, humanoid)
+    T, A5, A11, t1 = 1.85, 20.0, 50.0, 0.7
+    config = VlsControllerConfig(mode="paper", kp=[0.0, 0.0, 0.0])
+    X_HR = plant.EvalBodyPoseInWorld(context, plant.GetBodyByName("head")).inverse().multiply(X_WR)
+    cases = [(t1, -A5, 0.0), (t1 + T / 4, 0.0, A11), (t1 + T / 2, A5, 0.0), (t1 + 3 * T / 4, 0.0, -A11)]
+    for support in ("right", "left"):
+        swing = "left" if support == "right" else "right"
+        sign = 1.0 if support == "right" else -1.0
+        for t, hip, waist in cases:
+            controller, c = _controller(plant, humanoid, support_rooted, config,
+                                        _report(support, t1=t1), context, X_HR, t)
+            u = controller.GetOutputPort("actuation").Eval(c)
+            # "flexion": a positive tau_t5 swings the thigh forward = negative model torque.
+            assert u[plant.GetJointActuatorByName(f"{swing}_hip").input_start()] == pytest.approx(
+                hip, abs=1e-9)
+            assert u[plant.GetJointActuatorByName(f"{support}_hip").input_start()] == pytest.approx(
+                0.0, abs=1e-9)
+            assert u[plant.GetJointActuatorByName("waist_roll").input_start()] == pytest.approx(
+                sign * waist, abs=1e-9)
+    assert feedforward_torques(t1, t1, "left", hip_amplitude=A5, waist_amplitude=A11,
+                               period=T) == pytest.approx((A5, 0.0))
+
+
+def test_gravity_compensation_matches_welded_reference(free_model):
+    plant, humanoid, support_rooted = free_model
+    context = _posture(plant, humanoid)
+    X_HR = plant.EvalBodyPoseInWorld(context, plant.GetBodyByName("head")).inverse().multiply(X_WR)
+    zero = dict(kp=[0.0, 0.0, 0.0], hip_feedforward_amplitude_nm=0.0,
+                waist_feedforward_amplitude_nm=0.0)
+    augmented = VlsControllerConfig(mode="augmented", gravity_compensation=True, **zero)
+    controller, c = _controller(plant, humanoid, support_rooted, augmented,
+                                _report("right"), context, X_HR, 0.0)
+    u = controller.GetOutputPort("actuation").Eval(c)
+    ref = MultibodyPlant(time_step=0.0)
+    add_humanoid(ref, weld_foot="right")
+    ref.Finalize()
+    rc = ref.CreateDefaultContext()
+    for name in humanoid.actuated_joint_names:
+        ref.GetJointByName(name).set_angle(rc, plant.GetJointByName(name).get_angle(context))
+    tau_g = ref.CalcGravityGeneralizedForces(rc)
+    for name in humanoid.actuated_joint_names:
+        expected = -tau_g[ref.GetJointByName(name).velocity_start()]
+        if name.startswith("left_"):  # the swing leg keeps its weight (default)
+            expected = 0.0
+        row = plant.GetJointActuatorByName(name).input_start()
+        assert u[row] == pytest.approx(expected, abs=1e-8), name
+    assert abs(u[plant.GetJointActuatorByName("right_ankle").input_start()]) > 1.0
+    # Paper mode ignores every switch.
+    paper = dataclasses.replace(augmented, mode="paper")
+    controller, c = _controller(plant, humanoid, support_rooted, paper,
+                                _report("right"), context, X_HR, 0.0)
+    np.testing.assert_allclose(controller.GetOutputPort("actuation").Eval(c), 0.0, atol=1e-12)
+
+
+def test_ports_and_bad_config(free_model):
+    plant, humanoid, support_rooted = free_model
+    controller = VlsController(plant=plant, humanoid=humanoid, support_rooted=support_rooted,
+                               config=VlsControllerConfig(), X_WR=X_WR,
+                               gait_report_model=_report("right"))
+    inputs = {controller.get_input_port(i).get_name() for i in range(controller.num_input_ports())}
+    outputs = {controller.get_output_port(i).get_name() for i in range(controller.num_output_ports())}
+    assert inputs == {"X_HR", "gait_report", "state"}
+    assert {"actuation", "head_error", "torque_terms", "desired_head"} <= outputs
+    with pytest.raises(ValueError, match="desired_head_rule"):
+        VlsController(plant=plant, humanoid=humanoid, support_rooted=support_rooted,
+                      config=VlsControllerConfig(desired_head_rule="teleport"), X_WR=X_WR,
+                      gait_report_model=_report("right"))
