@@ -3,7 +3,8 @@ monitor sampling every 3 ms against the same walk without it, in one run.
 
     python benchmarks/bench_monitor.py [--scenario default] [--duration 3] [--evaluations 300]
 
-Prints (and with --json PATH writes) the wall time per monitor evaluation
+Prints (and with --json PATH writes), from the fastest of ``--repeats``
+alternating runs of each kind, the wall time per monitor evaluation
 (support-rooted chain + DRM/RM of every intermediate point + ellipsoid
 frames), split into its parts, and the real-time factor of the walking
 diagram without and with the monitor. Target (issue 5): the monitor no more
@@ -40,14 +41,21 @@ def main(argv=None) -> int:
     parser.add_argument("--scenario", default="default")
     parser.add_argument("--duration", type=float, default=3.0, help="simulated seconds per walk")
     parser.add_argument("--evaluations", type=int, default=300, help="monitor evaluations timed")
+    parser.add_argument("--repeats", type=int, default=2,
+                        help="walks of each kind, alternating; the fastest of each counts (default 2)")
     parser.add_argument("--json", default=None, help="also write the numbers to this JSON file")
     args = parser.parse_args(argv)
 
     from diagrams.scenario import load_scenario
 
-    # Walks: without, then with the monitor (same scenario, same duration).
-    wall_without, _, _ = _walk(load_scenario(args.scenario), args.duration, monitor=False)
-    wall_with, handles, root = _walk(load_scenario(args.scenario), args.duration, monitor=True)
+    # Walks: without and with the monitor (same scenario, same duration),
+    # alternating; the machine may be shared, so the fastest of each counts.
+    walls_without, walls_with = [], []
+    for _ in range(max(1, args.repeats)):
+        walls_without.append(_walk(load_scenario(args.scenario), args.duration, monitor=False)[0])
+        wall, handles, root = _walk(load_scenario(args.scenario), args.duration, monitor=True)
+        walls_with.append(wall)
+    wall_without, wall_with = min(walls_without), min(walls_with)
     monitor = handles.extras["drm_monitor"]
     samples = int(round(args.duration / monitor.params.period_s)) + 1
 
@@ -85,6 +93,8 @@ def main(argv=None) -> int:
         "simulated_s": args.duration,
         "monitor_period_s": monitor.params.period_s,
         "monitor_samples_per_walk": samples,
+        "walls_without_monitor_s": walls_without,
+        "walls_with_monitor_s": walls_with,
         "wall_without_monitor_s": wall_without,
         "wall_with_monitor_s": wall_with,
         "realtime_factor_without": args.duration / wall_without,

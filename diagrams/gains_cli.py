@@ -225,7 +225,6 @@ def run_gain(name: str, duration_s: float) -> dict:
         side = "left" if drm[k, names.index("support_is_left")] > 0.5 else "right"
         snapshots.append(_snapshot(plant, scratch, humanoid, monitor.evaluator, side,
                                    bool(toe[k]), t[k], phase))
-    drawing = scenario.drm_monitor
     return {
         "name": name,
         "kp": list(scenario.controller.kp),
@@ -239,8 +238,6 @@ def run_gain(name: str, duration_s: float) -> dict:
         "mean_speed_kmh": None if speed is None else 3.6 * float(speed),
         "wall_s": wall,
         "snapshots": snapshots,
-        "meters_per_unit": drawing.meshcat_meters_per_unit,
-        "max_radius_m": drawing.meshcat_max_radius_m,
         "monitor_params": {
             "period_s": monitor.params.period_s,
             "link_joints": list(monitor.params.link_joints),
@@ -333,15 +330,28 @@ def _zoom_window(duration_s: float) -> tuple[float, float]:
     return max(0.0, duration_s - 2 * ZOOM_HALF_WIDTH_S), max(duration_s, 1e-3)
 
 
-def _snapshot_figure(path: Path, run: dict, letter: str) -> None:
+SNAPSHOT_LARGEST_DRAWN_M = 0.15
+
+
+def snapshot_drawing_scale(runs: list[dict]) -> float:
+    """One drawing scale for every Fig. 13 panel (so the gains compare): the
+    largest scaled DRM radius over all snapshots is drawn 0.15 m long
+    [m per unit of scaled radius, (m/s^2)/(N m)]."""
+    largest = max((float(np.max(e["radii"])) for run in runs for snap in run["snapshots"]
+                   for e in snap["ellipsoids"]), default=0.0)
+    return SNAPSHOT_LARGEST_DRAWN_M / largest if largest > 0 else 1.0
+
+
+def _snapshot_figure(path: Path, run: dict, letter: str, scale: float) -> None:
     import matplotlib.pyplot as plt
     from matplotlib.patches import Polygon
 
     snapshots = run["snapshots"]
     fig, axes = plt.subplots(1, max(len(snapshots), 1), figsize=(5 * max(len(snapshots), 1), 6))
     axes = np.atleast_1d(axes)
-    scale, max_r = run["meters_per_unit"], run["max_radius_m"]
+    max_r = np.inf
     for ax, snap in zip(axes, snapshots):
+        ax.axhline(0.0, color="0.5", lw=1.0)
         for kind, xy in snap["lines"]:
             part, _, side = kind.partition(".")
             swing = part in ("leg", "foot") and side != snap["support_side"]
@@ -369,7 +379,7 @@ def _snapshot_figure(path: Path, run: dict, letter: str) -> None:
     if not snapshots:
         axes[0].text(0.5, 0.5, "no samples", ha="center", transform=axes[0].transAxes)
     fig.suptitle(f"Fig. 13({letter}) {run['name']}: DRM ellipsoids at the joints "
-                 f"(drawn {scale:g} m per unit; support leg dark)", fontsize=10)
+                 f"(drawn {scale:.3g} m per (m/s^2)/(N m) x100; support leg dark)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -390,9 +400,10 @@ def write_outputs(folder: Path, runs: list[dict], *, duration_s: float, transien
     _time_series_figure(folder / FIGURE_FILES["fig17"], runs, "rmsi",
                         f"RMSI, {zoom[0]:.1f} to {zoom[1]:.1f} s (paper Fig. 17)", zoom)
     files.update(FIGURE_FILES)
+    scale = snapshot_drawing_scale(runs)
     for letter, run in zip(_FIG13_LETTERS, runs):
         name = f"fig13{letter}_{run['name']}.png"
-        _snapshot_figure(folder / name, run, letter)
+        _snapshot_figure(folder / name, run, letter, scale)
         files[f"fig13{letter}"] = name
         np.savez_compressed(folder / f"drm_{run['name']}.npz", t=run["t"], drm_vector=run["drm"],
                             drm_vector_names=np.array(run["names"]), gait_vector=run["gait"],
@@ -404,6 +415,7 @@ def write_outputs(folder: Path, runs: list[dict], *, duration_s: float, transien
                                     "per-step range = max - min between successive exchanges"},
         "monitor": runs[0]["monitor_params"] if runs else None,
         "figures": files,
+        "fig13_drawing_scale_m_per_unit": scale,
         "gains": {run["name"]: gain_statistics(run, transient_steps) for run in runs},
     }
     (folder / "gains.json").write_text(json.dumps(summary, indent=2) + "\n")

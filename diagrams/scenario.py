@@ -207,6 +207,8 @@ def validate_scenario(scenario: Scenario) -> Scenario:
              "controller.gravity_compensation_fraction", "must be in [0, 1]")
     _require(c.posture_pd_kp >= 0, "controller.posture_pd_kp", "must be >= 0")
     _require(c.posture_pd_kd >= 0, "controller.posture_pd_kd", "must be >= 0")
+    _require(0 < c.sole_torque_fraction <= 1, "controller.sole_torque_fraction", "must be in (0, 1]")
+    _require(c.exchange_min_advance_m >= 0, "controller.exchange_min_advance_m", "must be >= 0")
     _require(c.trunk_kp >= 0, "controller.trunk_kp", "must be >= 0")
     _require(c.trunk_kd >= 0, "controller.trunk_kd", "must be >= 0")
     _require(len(c.camera_offset_m) == 3, "controller.camera_offset_m", "needs 3 numbers")

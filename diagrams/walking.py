@@ -138,6 +138,9 @@ def build_walking_diagram(scenario: Scenario, *, meshcat=None):
     if ctrl.uses("trunk_upright"):
         for name in ("left_hip", "right_hip"):
             pd_gains[name] = PdControllerGains(p=ctrl.trunk_kp, d=ctrl.trunk_kd)
+    if ctrl.uses("swing_knee_pd"):
+        for name in ("left_knee", "right_knee"):
+            pd_gains[name] = PdControllerGains(p=ctrl.knee_pd_kp, d=ctrl.knee_pd_kd)
     for name, gains in pd_gains.items():
         plant.GetJointActuatorByName(name, humanoid.model_instance).set_controller_gains(gains)
     posture_joints = tuple(pd_gains)

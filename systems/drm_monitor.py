@@ -43,15 +43,34 @@ Rows of the intermediate points
     (rank 1: its ellipsoid is a segment); while the foot pivots on its toe the
     ankle gets a segment and the knee a 2-D ellipse (rank 2) -- the paper's
     observation in section 5. The upper-body pitch joint, 0.41 m below the
-    neck whose position and the head's pitch are the task, gets a segment
-    (rank 1): the paper's "first and last intermediate links are segments".
+    neck whose position and the head's pitch are the task, turns about the
+    neck and gets a segment (rank 1) -- the paper's "first and last
+    intermediate links are segments" -- as long as the trunk does not roll
+    (a rolled trunk moves it out of the sagittal plane too, and its (x, z)
+    motion becomes 2-D).
     ``("x", "y", "z")`` is allowed (3-D ellipsoids where the trunk rolls).
-Scale and weights
+Scale, weights and ranks
     Singular values multiplied by 100 (the paper's convention,
-    :data:`systems.drm.PAPER_SCALE`) before measures, volumes and radii;
-    weights ``a_i = 1 [1/m^r_i]`` with r_i the rank of link i's matrix (eq. 26
-    generalised, see :mod:`systems.drm`). Rank tolerance
-    :data:`systems.drm.DEFAULT_RTOL` (relative).
+    :data:`systems.drm.PAPER_SCALE`) before measures, volumes and radii.
+    DRMM / RMM of a point: the product of its nonzero scaled singular values
+    (eq. 22). DRMSI / RMSI (eq. 25-26): ``sum_i a_i V_i`` with each point
+    counted in a fixed dimension d_i, as eq. 26 fixes the weights: d = 1
+    (a segment, a_i = 1 [1/m]) for the first and the last point, d = 2 (an
+    ellipse, a_i = 1 [1/m^2]) for the others, ``V_i = c_d * prod_{j<=d}
+    (100 sigma_j)``; a point whose rank is below d_i contributes 0 (the
+    paper's "while the support foot is flat the knee has no ellipsoid"), and
+    near a singularity V_i goes to 0 continuously instead of jumping to a
+    lower-dimensional volume. ``shape_index_dimensions="rank"`` uses each
+    sample's rank instead (systems.drm's default weights). Rank: the DRM
+    library's relative tolerance (:data:`systems.drm.DEFAULT_RTOL`), after
+    chain-Jacobian entries below ``jacobian_atol`` = 1e-12 are set to zero
+    (exact zeros of the base elimination come out at ~1e-17 and would
+    otherwise give a fixed ankle a spurious rank 1).
+Singular configurations
+    Standing straight, the trunk points (hip, middle and upper body joints)
+    lie on one vertical line under the neck: their ellipses collapse to
+    segments (rank 1) because the trunk chain is stretched. The knee of a
+    straight leg is *not* such a case (the knee keeps its segment / ellipse).
 
 Units: Lambda_i maps a torque [N m] to an acceleration [m/s^2], so a radius is
 ``100 * sigma`` in (m/s^2)/(N m); DRMM and RMM are products of such radii (RM:
@@ -69,7 +88,16 @@ from pydrake.geometry import Rgba, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from systems.drm import DEFAULT_RTOL, PAPER_SCALE, unit_ball_volume
+from systems.drm import (
+    DEFAULT_RTOL,
+    PAPER_SCALE,
+    dynamic_manipulability,
+    ellipsoid_of,
+    link_dynamic_manipulability_matrix,
+    null_space_torque_projector,
+    reconfiguration_matrix,
+    unit_ball_volume,
+)
 from systems.drm_drake import ROW_INDEX, DrmEvaluator, LinkPoint
 
 __all__ = [
@@ -250,6 +278,19 @@ class DrmSample:
     rm_R_WE: np.ndarray
     rm_radii: np.ndarray
 
+    def __post_init__(self):
+        # Immutable: the arrays are made read-only, so a copy can share them.
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, np.ndarray):
+                value.flags.writeable = False
+
+    def __deepcopy__(self, memo):
+        # Drake clones abstract state values (deepcopy for Python objects) at
+        # every unrestricted update; a frozen sample with read-only arrays
+        # needs no copy.
+        return self
+
     def _ellipsoids(self, R_WE, radii, rank) -> tuple[LinkEllipsoid, ...]:
         return tuple(
             LinkEllipsoid(label=self.labels[k], joint_name=self.joint_names[k],
@@ -402,7 +443,26 @@ class HumanoidDrmEvaluator:
     def Evaluate(self, plant_context, support_side: str, toe_pivot: bool, time: float = 0.0) -> DrmSample:
         """All indices at the configuration held in ``plant_context``."""
         chain, mats = self.CalcMatrices(plant_context, support_side, toe_pivot)
-        result = self._evaluators[support_side].Evaluate(mats)
+        p = self._params
+        if self._dims is None:
+            # Each sample's rank as the dimension: the library's full evaluation.
+            result = self._evaluators[support_side].Evaluate(mats)
+            drm, rm = result.drm, result.rm
+            drmsi, rmsi = float(result.drmsi), float(result.rmsi)
+            yoshikawa = float(result.dynamic_manipulability)
+        else:
+            # Only what the monitor reports (the library's public pieces,
+            # without the link / task dynamic-manipulability ellipsoids of
+            # systems.drm.evaluate): eq. 14 and the kinematic RM matrix.
+            M, J_task, J_links = mats.M, mats.J_task, mats.J_links
+            projector = null_space_torque_projector(J_task, M, rtol=p.rtol)
+            a_links = link_dynamic_manipulability_matrix(J_links, M[None, :, :])
+            drm = ellipsoid_of(a_links @ projector[None, :, :], scale=p.scale, rtol=p.rtol)
+            rm = ellipsoid_of(reconfiguration_matrix(J_links, J_task[None, :, :], rtol=p.rtol),
+                              scale=p.scale, rtol=p.rtol)
+            drmsi = shape_index_fixed_dimensions(drm, self._dims, self._ball)
+            rmsi = shape_index_fixed_dimensions(rm, self._dims, self._ball)
+            yoshikawa = float(dynamic_manipulability(J_task, M, scale=p.scale))
         world = self._plant.world_frame()
         p_WC = np.array([self._plant.CalcPointsPositions(plant_context, frame, np.zeros(3), world)[:, 0]
                          for frame in self._link_frames[support_side]])
@@ -415,13 +475,8 @@ class HumanoidDrmEvaluator:
             radii[:, :k] = ellipsoid.radii[:, :k]
             return R, radii
 
-        drm_R, drm_radii = frames_and_radii(result.drm)
-        rm_R, rm_radii = frames_and_radii(result.rm)
-        if self._dims is None:
-            drmsi, rmsi = float(result.drmsi), float(result.rmsi)
-        else:
-            drmsi = shape_index_fixed_dimensions(result.drm, self._dims, self._ball)
-            rmsi = shape_index_fixed_dimensions(result.rm, self._dims, self._ball)
+        drm_R, drm_radii = frames_and_radii(drm)
+        rm_R, rm_radii = frames_and_radii(rm)
         return DrmSample(
             time=float(time),
             support_side=support_side,
@@ -431,11 +486,11 @@ class HumanoidDrmEvaluator:
             joint_names=self._joint_names[support_side],
             drmsi=drmsi,
             rmsi=rmsi,
-            drmm=np.asarray(result.drm.measure, dtype=float),
-            rmm=np.asarray(result.rm.measure, dtype=float),
-            drm_rank=np.asarray(result.drm.rank, dtype=int),
-            rm_rank=np.asarray(result.rm.rank, dtype=int),
-            dynamic_manipulability=float(result.dynamic_manipulability),
+            drmm=np.asarray(drm.measure, dtype=float),
+            rmm=np.asarray(rm.measure, dtype=float),
+            drm_rank=np.asarray(drm.rank, dtype=int),
+            rm_rank=np.asarray(rm.rank, dtype=int),
+            dynamic_manipulability=yoshikawa,
             p_WC=p_WC,
             drm_R_WE=drm_R, drm_radii=drm_radii,
             rm_R_WE=rm_R, rm_radii=rm_radii,

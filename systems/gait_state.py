@@ -82,7 +82,7 @@ landing foot), checked in this order of priority:
   is reported);
 - ``"unknown"``: before the first update (Drake's contact results are
   sampled: they are empty until the plant has taken a step, so the first
-  update is at ``t = period``, not at 0).
+  update is at ``t = period + time_step / 2``, not at 0).
 
 Leg exchange (t1) and the state VII
 -----------------------------------
@@ -114,15 +114,25 @@ which foot carries the body. This project's rule makes the exchange happen at
 the weight transfer of rule 1, so that the emerged cycle reads
 I -> II -> IV -> VI -> VI' -> VII -> I: VI' while the toe still carries most
 of the weight, VII from the update at which the flat front foot carries
-``exchange_load_share`` of it. From V (support flat, landing flat sliding)
-the exchange is reached when, within one update, the landing foot stops
-sliding and the support heel rises (the paper's "(V) into (VII)"). "(VII)
-into (VII)" is read as: once in VII the roles do not swap back (rule 1 needs
-the support foot on its toe, and the support foot of VII is flat). If the
-trailing toe leaves the ground in the same update as the weight transfer,
-the state after the exchange is I directly.
+``exchange_load_share`` of it. From V or V' (both feet flat) the exchange
+happens at the update at which the support heel rises, if the front foot
+then sticks and carries the share: V/V' -> VII directly, this project's
+reading of the paper's "(V) into (VII)". "(VII) into (VII)" is read as: once
+in VII the roles do not swap back (rule 1 needs the support foot on its toe,
+and the support foot of VII is flat). If the old support foot has already
+left the ground when the front foot holds (rule 2), the state after the
+exchange is I directly, without VII.
 
 Time t1 starts at 0.0 (the simulation start), exchange_count at 0.
+
+Update timing
+-------------
+The classification is an unrestricted periodic update every ``period``
+(default 3 ms, the paper's sampling time) at ``t = k * period + time_step / 2``
+(k >= 1, time_step = the plant's): half a plant step away from the plant's
+own periodic step, so that it never races it, and after the plant's first
+step. The outputs hold the last classification (zero-order hold); they do not
+depend on the inputs directly (no algebraic loop through a controller).
 
 Thresholds (``GaitStateParams``, defaults): ``slip_speed_epsilon`` 0.01 m/s
 (SAP's regularised friction leaves sticking contacts with slip speeds of the
@@ -233,8 +243,9 @@ class GaitStateParams:
         normal force are "in contact" [N]; also the threshold for a non-foot
         body touching the ground (fall).
     initial_support_side: the support leg before the first exchange.
-    period: update period of the classifier [s]; the first update is at
-        t = period (contact results are empty before the plant's first step).
+    period: update period of the classifier [s], best a multiple of the plant's
+        time step; updates at t = k * period + time_step / 2, k >= 1 (contact
+        results are empty before the plant's first step).
     exchange_load_share: the landing foot's share of the two feet's normal
         force at or above which the legs exchange (rule 1, see module doc).
     fallen_head_height: the robot has fallen when the head frame origin (the
@@ -554,8 +565,11 @@ class GaitStateSystem(LeafSystem):
       gait_vector: [state_code (STATE_CODES), support_is_left (0/1), t1 [s],
         exchange_count, toe_pivot (0/1)].
     State: one abstract state (memory + last report), updated by a periodic
-    unrestricted update every ``params.period`` seconds starting at
-    ``t = params.period``, and by forced unrestricted updates.
+    unrestricted update every ``params.period`` seconds at
+    ``t = k * period + time_step / 2`` (k >= 1; time_step = the plant's), and by
+    forced unrestricted updates. With a period that is a multiple of the
+    plant's time step, each update reads the contact results of the plant
+    step that ended half a time step earlier.
     """
 
     def __init__(self, plant, humanoid, params: GaitStateParams | None = None):
@@ -601,13 +615,23 @@ class GaitStateSystem(LeafSystem):
         self._gait_vector_output = self.DeclareVectorOutputPort(
             name="gait_vector", model_value=BasicVector(len(GAIT_VECTOR_NAMES)),
             calc=self._calc_gait_vector, prerequisites_of_calc={ticket})
+        # Half a plant step after the plant's own periodic step, so that the update never shares its
+        # time with a plant step (equal-time events would make it see either the old or the new
+        # contact results, depending on rounding), and after the first step (the sampled contact
+        # results are empty before it).
+        self._update_offset = self._params.period + 0.5 * plant.time_step()
         self.DeclarePeriodicUnrestrictedUpdateEvent(
-            period_sec=self._params.period, offset_sec=self._params.period, update=self._update)
+            period_sec=self._params.period, offset_sec=self._update_offset, update=self._update)
         self.DeclareForcedUnrestrictedUpdateEvent(self._update)
 
     @property
     def params(self) -> GaitStateParams:
         return self._params
+
+    @property
+    def update_offset(self) -> float:
+        """Time of the first periodic update [s] (period + time_step / 2)."""
+        return self._update_offset
 
     def get_contact_results_input_port(self):
         return self._contact_results_input

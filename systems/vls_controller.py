@@ -140,6 +140,42 @@ class VlsControllerConfig:
     trunk_kd: float = 60.0
     # Desired world pitch of the pelvis [rad] (positive = leaning forward).
     trunk_pitch_rad: float = 0.0
+    # Switch (augmented mode only): Drake's implicit joint PD on the knees;
+    # for swing_knee_duration_s after each accepted exchange the swing knee's
+    # desired angle is swing_knee_flexion_rad (foot clearance), otherwise
+    # each knee's desired state is its own sampled state (the PD acts only
+    # within one control period). Reason: the swing leg has no actuated knee
+    # in the paper's law, and with Table 1's knee damping (10 N m s/rad on a
+    # ~0.3 kg m^2 shank) the knee cannot flex passively: the straight swing
+    # leg scuffs the ground at mid-swing and stops (measured).
+    swing_knee_pd: bool = False
+    # Swing knee flexion target of swing_knee_pd [rad] (positive = flexed).
+    swing_knee_flexion_rad: float = 0.6
+    # How long after an exchange the swing knee is flexed [s].
+    swing_knee_duration_s: float = 0.35
+    # Knee PD stiffness of swing_knee_pd [N·m/rad].
+    knee_pd_kp: float = 150.0
+    # Knee PD damping of swing_knee_pd [N·m·s/rad].
+    knee_pd_kd: float = 5.0
+    # Switch (augmented mode only): clip the support ankle's total torque to
+    # what the flat sole can react, COP between heel and toe:
+    # -W * heel_distance * f <= tau_ankle <= W * toe_distance * f, with W the
+    # robot's weight and f = sole_torque_fraction. Reason: a larger ankle
+    # torque does not move the body but rotates the light foot about its heel
+    # or toe (measured: with gravity compensation and the body's centre of
+    # mass behind the heel, the support foot tips onto its heel, toe up).
+    ankle_within_sole: bool = False
+    # Safety fraction f of ankle_within_sole, in (0, 1].
+    sole_torque_fraction: float = 0.8
+    # Switch (augmented mode only): the controller accepts a leg exchange of
+    # the gait-state system (new support side, t1) only when the new support
+    # foot is at least exchange_min_advance_m ahead of the old one, i.e. a
+    # step forward. Reason: with both feet on the ground side by side the
+    # reported support side can toggle every few milliseconds, and each toggle
+    # restarts the feed-forward clock (t - t1) on the other hip.
+    exchange_filter: bool = False
+    # Minimum forward advance of the new support foot for exchange_filter [m].
+    exchange_min_advance_m: float = 0.05
     # Switch (augmented mode only): Drake's own implicit joint PD toward the
     # initial posture on posture_pd_joints (set up by diagrams/walking.py on
     # the plant's actuators). Drake integrates it implicitly inside the plant,
@@ -240,6 +276,12 @@ class VlsController(LeafSystem):
         self._head_body = plant.GetBodyByName("head", humanoid.model_instance)
         self._p_BC = np.asarray(config.camera_offset_m, dtype=float)
         self._waist_body = plant.GetBodyByName(waist_body_name, humanoid.model_instance)
+        # Sole geometry (ankle axis to heel / toe lines) and the robot's weight.
+        self._heel_distance = float(-humanoid.p_FootHeel[0])
+        self._toe_distance = float(humanoid.p_FootToe[0])
+        self._weight = float(plant.CalcTotalMass(
+            plant.CreateDefaultContext(), [humanoid.model_instance])) * float(
+            np.linalg.norm(plant.gravity_field().gravity_vector()))
         self._foot_bodies = {side: plant.GetBodyByName(f"{side}_foot", humanoid.model_instance)
                              for side in ("left", "right")}
         nu = plant.num_actuators()
@@ -262,8 +304,9 @@ class VlsController(LeafSystem):
         self._actuation_state = self.DeclareDiscreteState(nu)
         self._error_state = self.DeclareDiscreteState(3)
         self._terms_state = self.DeclareDiscreteState(4)
-        # [x reference of Hd (world) [m], exchange count at last reset, desired x, z, pitch]
-        self._memory_state = self.DeclareDiscreteState(5)
+        # [x reference of Hd (world) [m], last seen exchange count, desired x,
+        #  z, pitch, accepted support is left (0/1), accepted t1 [s]]
+        self._memory_state = self.DeclareDiscreteState(7)
         self.DeclareInitializationDiscreteUpdateEvent(update=self._Initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=config.control_period_s, offset_sec=0.0, update=self._Update)
@@ -273,7 +316,7 @@ class VlsController(LeafSystem):
         self._joints = {name: plant.GetJointByName(name, humanoid.model_instance)
                         for name in self._actuator_row}
         self._pd_state = None
-        if config.uses("posture_pd") or config.uses("trunk_upright"):
+        if config.uses("posture_pd") or config.uses("trunk_upright") or config.uses("swing_knee_pd"):
             self._q0_state = self.DeclareDiscreteState(nu)
             self._pd_state = self.DeclareDiscreteState(2 * nu)
             self.DeclareStateOutputPort("pd_desired_state", self._pd_state)
@@ -323,7 +366,8 @@ class VlsController(LeafSystem):
         else:
             x_ref = self._head_position()[0] + c.desired_head_lead_m
         memory = np.array([x_ref, float(report.exchange_count), x_ref,
-                           c.desired_head_height_m, c.desired_head_pitch_rad])
+                           c.desired_head_height_m, c.desired_head_pitch_rad,
+                           1.0 if report.support_side == "left" else 0.0, report.t1])
         discrete_state.get_mutable_vector(self._memory_state).SetFromVector(memory)
         if self._pd_state is not None:
             q = self._plant.GetPositions(self._plant_context)
@@ -332,7 +376,7 @@ class VlsController(LeafSystem):
                 q0[row] = q[self._joints[name].position_start()]
             discrete_state.get_mutable_vector(self._q0_state).SetFromVector(q0)
             discrete_state.get_mutable_vector(self._pd_state).SetFromVector(
-                self.pd_desired_state(report, q0))
+                self.pd_desired_state(report.support_side, q0, context.get_time(), report.t1))
         self._Compute(context, discrete_state, memory)
 
     def _Update(self, context, discrete_state):
@@ -340,17 +384,34 @@ class VlsController(LeafSystem):
         memory = np.array(context.get_discrete_state(self._memory_state).get_value())
         report = self._gait_report_input.Eval(context)
         c = self._config
-        if (c.desired_head_rule == "ahead_of_support_foot"
-                and report.exchange_count != int(round(memory[1]))):
-            memory[0] = self._foot_x(report.support_side) + c.desired_head_lead_m
+        if report.exchange_count != int(round(memory[1])):
             memory[1] = float(report.exchange_count)
+            accepted = "left" if memory[5] > 0.5 else "right"
+            if report.support_side != accepted:
+                advance = self._foot_x(report.support_side) - self._foot_x(accepted)
+                if not c.uses("exchange_filter") or advance >= c.exchange_min_advance_m:
+                    memory[5] = 1.0 if report.support_side == "left" else 0.0
+                    memory[6] = report.t1
+                    if c.desired_head_rule == "ahead_of_support_foot":
+                        memory[0] = self._foot_x(report.support_side) + c.desired_head_lead_m
+            elif not c.uses("exchange_filter"):
+                memory[6] = report.t1
         self._Compute(context, discrete_state, memory)
+
+    @staticmethod
+    def accepted_step(report, memory):
+        """(support side, swing side, t1, toe_pivot) the law uses (see exchange_filter)."""
+        support = "left" if memory[5] > 0.5 else "right"
+        swing = "right" if support == "left" else "left"
+        toe_pivot = bool(report.toe_pivot) and report.support_side == support
+        return support, swing, float(memory[6]), toe_pivot
 
     def _Compute(self, context, discrete_state, memory):
         c = self._config
         t = context.get_time()
         X_HR = self._X_HR_input.Eval(context)
         report = self._gait_report_input.Eval(context)
+        support, swing, t1, toe_pivot = self.accepted_step(report, memory)
 
         # Eq. 30: H_T_Hd = H_T_R (Hd_T_R)^-1, with Hd given relative to R.
         x_d = self.desired_head_x(t, memory)
@@ -360,8 +421,7 @@ class VlsController(LeafSystem):
         dpsi = sagittal_pose_error(X_HR, X_HdR, self._X_WR.rotation())
 
         # Eq. 31: tau_h = J_h^T Kp dpsi on the support-rooted chain.
-        chain = self._support_rooted.Calc(self._plant_context, report.support_side,
-                                          bool(report.toe_pivot))
+        chain = self._support_rooted.Calc(self._plant_context, support, toe_pivot)
         J_h = chain.jacobian(self._head_body.body_frame(), self._p_BC, rows=PAPER_PATTERN)
         tau_chain = J_h.T @ (self._kp * dpsi)
         u = np.asarray(chain.actuation_from_chain(tau_chain), dtype=float).copy()
@@ -369,12 +429,12 @@ class VlsController(LeafSystem):
 
         # Eq. 32-33: feed-forward timed from the last leg exchange t1.
         tau_t5, tau_w11 = feedforward_torques(
-            t, report.t1, report.support_side,
+            t, t1, support,
             hip_amplitude=c.hip_feedforward_amplitude_nm,
             waist_amplitude=c.waist_feedforward_amplitude_nm,
             period=c.feedforward_period_s)
         hip_sign = -1.0 if c.hip_feedforward_positive == "flexion" else 1.0
-        u[self._actuator_row[f"{report.swing_side}_hip"]] += hip_sign * tau_t5
+        u[self._actuator_row[f"{swing}_hip"]] += hip_sign * tau_t5
         u[self._actuator_row["waist_roll"]] += tau_w11
 
         # Added terms (augmented mode only).
@@ -385,17 +445,22 @@ class VlsController(LeafSystem):
                 g_chain[1] = 0.0  # q2, the support ankle (q1 is index 0)
             if not c.gravity_compensation_swing_leg:
                 for k, name in enumerate(chain.coordinate_names):
-                    if name.startswith(f"{report.swing_side}_"):
+                    if name.startswith(f"{swing}_"):
                         g_chain[k] = 0.0
             u_g = c.gravity_compensation_fraction * np.asarray(
                 chain.actuation_from_chain(g_chain), dtype=float)
             u += u_g
             tau_g_norm = float(np.linalg.norm(u_g))
 
+        if c.uses("ankle_within_sole"):
+            row = self._actuator_row[f"{support}_ankle"]
+            f = c.sole_torque_fraction * self._weight
+            u[row] = float(np.clip(u[row], -f * self._heel_distance, f * self._toe_distance))
+
         if self._pd_state is not None:
             q0 = context.get_discrete_state(self._q0_state).get_value()
             discrete_state.get_mutable_vector(self._pd_state).SetFromVector(
-                self.pd_desired_state(report, q0))
+                self.pd_desired_state(support, q0, t, t1))
 
         discrete_state.get_mutable_vector(self._actuation_state).SetFromVector(u)
         discrete_state.get_mutable_vector(self._error_state).SetFromVector(dpsi)
@@ -405,7 +470,8 @@ class VlsController(LeafSystem):
         memory[2:5] = [x_d, c.desired_head_height_m, c.desired_head_pitch_rad]
         discrete_state.get_mutable_vector(self._memory_state).SetFromVector(memory)
 
-    def pd_desired_state(self, report, q0) -> np.ndarray:
+    def pd_desired_state(self, support_side: str, q0, t: float = 0.0,
+                         t1: float = 0.0) -> np.ndarray:
         """Desired [q; v] (actuator order) for Drake's joint PD (posture_pd, trunk_upright)."""
         c = self._config
         nu = self._nu
@@ -419,6 +485,17 @@ class VlsController(LeafSystem):
                 # Swing hip: its own state (the PD is inactive at the sample).
                 desired[row] = q[joint.position_start()]
                 desired[nu + row] = v[joint.velocity_start()]
+        if c.uses("swing_knee_pd"):
+            for side in ("left", "right"):
+                joint = self._joints[f"{side}_knee"]
+                row = self._actuator_row[f"{side}_knee"]
+                desired[row] = q[joint.position_start()]
+                desired[nu + row] = v[joint.velocity_start()]
+            if t - t1 < c.swing_knee_duration_s:
+                swing = "left" if support_side == "right" else "right"
+                row = self._actuator_row[f"{swing}_knee"]
+                desired[row] = c.swing_knee_flexion_rad
+                desired[nu + row] = 0.0
         if c.uses("trunk_upright"):
             X_WP = self._plant.EvalBodyPoseInWorld(self._plant_context, self._waist_body)
             R = X_WP.rotation().matrix()
@@ -427,8 +504,8 @@ class VlsController(LeafSystem):
                 self._plant_context, self._waist_body).rotational()[1])
             # Thigh pitch = pelvis pitch + hip angle; desired hip angle keeps the
             # thigh where it is and brings the pelvis to trunk_pitch_rad.
-            joint = self._joints[f"{report.support_side}_hip"]
-            row = self._actuator_row[f"{report.support_side}_hip"]
+            joint = self._joints[f"{support_side}_hip"]
+            row = self._actuator_row[f"{support_side}_hip"]
             desired[row] = q[joint.position_start()] + pitch - c.trunk_pitch_rad
             desired[nu + row] = v[joint.velocity_start()] + rate
         return desired

@@ -1,12 +1,16 @@
 """Physical scenes for the gait-state tests: the humanoid on the ground, held by Drake's joint PD.
 
 One diagram (plant + scene graph + gait-state systems) is built once and reused
-for every scene: a scene is only an initial state [q0; v0] and a fixed desired
-state for the joint PD. Postures are solved numerically: the support foot is
-placed flat or pitched about its toe (or heel) with its lowest contact point on
-the ground, the swing foot is placed by a small Newton solve of its three leg
+for every scene: a scene is an initial state [q0; v0], the joint PD's desired
+state (fixed, or changed by a list of timed commands: a ramp that lowers a
+foot, extends a leg, lifts a knee) and a constant gravity feed-forward of the
+initial posture. Postures are solved numerically: the support foot is placed
+flat or pitched about its toe (or heel) with its lowest contact point on the
+ground, the swing foot is placed by a small Newton solve of its three leg
 joints, and the support ankle is chosen so that the centre of mass lies over a
-requested point.
+requested point. Options: a slippery floor under the left foot (to make it
+slide), collision spheres on head and upper body (to fall on), an extra foot
+sphere unknown to the model's heel/toe lists.
 """
 
 from __future__ import annotations
@@ -17,9 +21,8 @@ from typing import Mapping
 import numpy as np
 from pydrake.geometry import AddContactMaterial, Box, ProximityProperties, Sphere
 from pydrake.math import RigidTransform
-from pydrake.multibody.plant import CoulombFriction
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, MultibodyPlantConfig
-from pydrake.multibody.tree import PdControllerGains
+from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlant, MultibodyPlantConfig
+from pydrake.multibody.tree import JacobianWrtVariable, PdControllerGains
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
@@ -27,6 +30,16 @@ from models.humanoid import SIDES, add_ground, add_humanoid, other_side
 from systems.gait_state import GaitStateParams, GaitStateSystem
 
 LEG_JOINTS = ("hip", "knee", "ankle")
+
+
+def _contact_properties(table, friction) -> ProximityProperties:
+    """Point-contact properties like the project's ground (stiffness, dissipation, SAP relaxation
+    time from the humanoid's parameter table) with the given Coulomb friction."""
+    properties = ProximityProperties()
+    AddContactMaterial(dissipation=table.hunt_crossley_dissipation, point_stiffness=table.point_contact_stiffness,
+                       friction=CoulombFriction(friction, friction), properties=properties)
+    properties.AddProperty("material", "relaxation_time", table.relaxation_time)
+    return properties
 
 
 def _pitch_of(R) -> float:
@@ -79,12 +92,14 @@ class GaitScenes:
         time as the project's ground).
     body_collision: also give the head (its sphere) and the upper body (two spheres along its
         axis) collision geometry, so that a robot that falls touches the floor with them (the
-        project's model has collision geometry on the feet only)."""
+        project's model has collision geometry on the feet only).
+    extra_heel_sphere: one more contact sphere on the left foot, midway between its two heel
+        spheres, that is in neither HumanoidModel.heel_geometries nor toe_geometries."""
 
     def __init__(self, gait_params: Mapping[str, GaitStateParams], *, time_step: float = 1e-3,
                  leg_gains: Mapping[str, tuple[float, float]] | None = None,
                  trunk_gains=(2000.0, 50.0), arm_gains=(200.0, 5.0), left_floor_friction: float | None = None,
-                 body_collision: bool = False):
+                 body_collision: bool = False, extra_heel_sphere: bool = False):
         builder = DiagramBuilder()
         config = MultibodyPlantConfig(
             time_step=time_step, discrete_contact_approximation="sap", contact_model="point")
@@ -93,28 +108,25 @@ class GaitScenes:
         if left_floor_friction is None:
             add_ground(plant)
         else:
-            table = humanoid.params
             for name, y_center, friction in (("floor_right", -5.0, 0.7), ("floor_left", 5.0, left_floor_friction)):
-                properties = ProximityProperties()
-                AddContactMaterial(dissipation=table.hunt_crossley_dissipation,
-                                   point_stiffness=table.point_contact_stiffness,
-                                   friction=CoulombFriction(friction, friction), properties=properties)
-                properties.AddProperty("material", "relaxation_time", table.relaxation_time)
+                properties = _contact_properties(humanoid.params, friction)
                 plant.RegisterCollisionGeometry(
                     plant.world_body(), RigidTransform([0.0, y_center, -0.5]), Box(20.0, 10.0, 1.0), name,
                     properties)
         instance = humanoid.model_instance
         if body_collision:
-            table = humanoid.params
-            properties = ProximityProperties()
-            AddContactMaterial(dissipation=table.hunt_crossley_dissipation,
-                               point_stiffness=table.point_contact_stiffness,
-                               friction=CoulombFriction(0.7, 0.7), properties=properties)
-            properties.AddProperty("material", "relaxation_time", table.relaxation_time)
+            properties = _contact_properties(humanoid.params, 0.7)
             for body_name, z, radius in (("head", 0.12, 0.12), ("upper_body", 0.1, 0.1), ("upper_body", 0.3, 0.1)):
                 plant.RegisterCollisionGeometry(
                     plant.GetBodyByName(body_name, instance), RigidTransform([0.0, 0.0, z]), Sphere(radius),
                     f"{body_name}_test_collision_{z}", properties)
+        if extra_heel_sphere:
+            properties = _contact_properties(humanoid.params, 0.7)
+            radius = humanoid.params.contact_sphere_radius
+            self.extra_heel_sphere = plant.RegisterCollisionGeometry(
+                plant.GetBodyByName("left_foot", instance),
+                RigidTransform(humanoid.p_FootHeel + np.array([0.0, 0.0, radius])), Sphere(radius),
+                "left_heel_extra_test_sphere", properties)
         for name in humanoid.actuated_joint_names:
             actuator = plant.GetJointActuatorByName(name, instance)
             if any(name.endswith(leg) for leg in LEG_JOINTS):
@@ -144,7 +156,7 @@ class GaitScenes:
         self._foot_spheres = {}
         for side in SIDES:
             spheres = []
-            for geometry_id in humanoid.heel_geometries[side] + humanoid.toe_geometries[side]:
+            for geometry_id in plant.GetCollisionGeometriesForBody(self.foot_body(side)):
                 shape = inspector.GetShape(geometry_id)
                 assert isinstance(shape, Sphere)
                 spheres.append((inspector.GetPoseInFrame(geometry_id).translation(), shape.radius()))
@@ -161,7 +173,8 @@ class GaitScenes:
         return self.plant.GetBodyByName(f"{side}_foot", self.humanoid.model_instance)
 
     def sphere_bottoms(self, context, side) -> np.ndarray:
-        """World positions (4 x 3) of the lowest points of a foot's contact spheres (heel, heel, toe, toe)."""
+        """World positions (n x 3) of the lowest points of a foot's contact spheres (heel, heel, toe, toe,
+        then any extra sphere)."""
         X_WF = self.plant.EvalBodyPoseInWorld(context, self.foot_body(side))
         points = []
         for p_FS, radius in self._foot_spheres[side]:
@@ -169,7 +182,7 @@ class GaitScenes:
         return np.array(points)
 
     def contact_point_velocity(self, context, side) -> np.ndarray:
-        """World velocities (4 x 3) of the foot's material points at its sphere bottoms."""
+        """World velocities (n x 3) of the foot's material points at its sphere bottoms."""
         X_WF = self.plant.EvalBodyPoseInWorld(context, self.foot_body(side))
         V_WF = self.plant.EvalBodySpatialVelocityInWorld(context, self.foot_body(side))
         velocities = []
@@ -339,7 +352,6 @@ class GaitScenes:
         plant, context = self.plant, self._scratch
         plant.SetPositions(context, q)
         plant.SetVelocities(context, np.zeros(plant.num_velocities()))
-        from pydrake.multibody.tree import JacobianWrtVariable
         foot = self.foot_body(side)
         J = plant.CalcJacobianSpatialVelocity(
             context, JacobianWrtVariable.kV, foot.body_frame(), np.zeros(3),

@@ -148,6 +148,22 @@ def test_monitor_equals_numpy_on_welded_reference(free, side, toe_pivot):
     assert vector[monitor.vector_index("drmsi")] == pytest.approx(drmsi, rel=1e-7)
     assert vector[0] == pytest.approx(drmsi, rel=1e-7)
 
+    # The "rank" rule: every point counted in its own rank's dimension.
+    by_rank = DrmMonitor(plant=plant, humanoid=model, support_rooted=dynamics,
+                         gait_report_model=report,
+                         params=DrmMonitorParams(shape_index_dimensions="rank"))
+    by_rank_context = by_rank.CreateDefaultContext()
+    by_rank.get_input_port(0).FixValue(by_rank_context, plant.GetPositionsAndVelocities(context))
+    by_rank.get_input_port(1).FixValue(by_rank_context, report)
+    by_rank.ExecuteInitializationEvents(by_rank_context)
+    rank_vector = by_rank.get_output_port(0).Eval(by_rank_context)
+    ball_r = {0: 0.0, 1: 2.0, 2: np.pi}
+    drmsi_rank = sum(ball_r[r] * np.prod(s[:r]) for s, r in expected[0::2])
+    rmsi_rank = sum(ball_r[r] * np.prod(s[:r]) for s, r in expected[1::2])
+    assert rank_vector[0] == pytest.approx(drmsi_rank, rel=1e-7)
+    assert rank_vector[1] == pytest.approx(rmsi_rank, rel=1e-7)
+    np.testing.assert_allclose(rank_vector[2:], vector[2:], rtol=1e-9, atol=1e-12)
+
     # Centres: the joint origins, compared relative to the support ankle
     # (the two models sit at different places in the world).
     p_ref = np.array([ref.CalcPointsPositions(ref_context, ref.GetJointByName(n).frame_on_child(),

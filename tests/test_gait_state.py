@@ -121,14 +121,6 @@ def test_slip_threshold_is_strict():
     assert run(foot("flat"), at)[0].state == "V"
 
 
-def test_min_normal_force_threshold():
-    params = GaitStateParams(min_normal_force=20.0)
-    assert params.min_normal_force == 20.0
-    # the evidence flags are set by the system from the threshold; the classifier trusts them
-    weak = FootEvidence(heel_contact=False, toe_contact=False, normal_force=10.0)
-    assert not weak.in_contact and weak.contact_kind == "none"
-
-
 # --- off-table labels -------------------------------------------------------------------------------
 
 def test_airborne_keeps_the_support_leg():

@@ -45,6 +45,8 @@ def ground():
         "gait_contact_fall": GaitStateParams(period=1e-3, fallen_head_height=-math.inf),
         # a contact threshold above the body weight: nothing ever counts as contact
         "gait_heavy": GaitStateParams(period=1e-3, min_normal_force=2000.0),
+        # the defaults (3 ms, the paper's sampling time), as the walking diagram uses them
+        "gait_default": GaitStateParams(),
     }, body_collision=True)
 
 
@@ -146,8 +148,21 @@ def with_state(samples, state, system="gait"):
     return [s for s in samples if s["reports"][system].state == state]
 
 
+DT = 1e-3
+
+
 def probe_at(samples, time):
     return min(samples, key=lambda s: abs(s["time"] - time))["probe"]
+
+
+def step_end(report):
+    """The sample whose plant state holds the velocities of the contact results the report read.
+
+    The update at k * period + dt / 2 falls inside a plant step; Drake's discrete update at the
+    step's start already holds the step's result x_{n+1} in the context, and the sampled contact
+    results are those of that step (solved velocities = v_{n+1}, geometry = q_n, the state one
+    sample earlier)."""
+    return report.time + 0.5 * DT
 
 
 def weight(scenes):
@@ -158,6 +173,42 @@ def assert_columns_match_table(report):
     row = TABLE_2_BY_STATE[report.state]
     assert report.variables == row.variables
     assert report.landing_constraints == row.constraints
+
+
+def test_heel_and_toe_geometries_are_where_the_model_says(ground):
+    """The heel (toe) spheres the classifier reads lie on the heel (toe) line of the sole."""
+    humanoid = ground.humanoid
+    inspector = ground.scene_graph.model_inspector()
+    for side in SIDES:
+        for ids, line in ((humanoid.heel_geometries[side], humanoid.p_FootHeel),
+                          (humanoid.toe_geometries[side], humanoid.p_FootToe)):
+            for geometry_id in ids:
+                p_FS = inspector.GetPoseInFrame(geometry_id).translation()
+                radius = inspector.GetShape(geometry_id).radius()
+                assert p_FS[0] == pytest.approx(line[0], abs=radius + 1e-9)
+                assert p_FS[2] - radius == pytest.approx(line[2], abs=1e-9)
+
+
+def test_foot_geometry_outside_the_heel_and_toe_lists_is_placed_by_position():
+    """A fifth sphere on the left heel line, unknown to HumanoidModel's lists: its contact is
+    counted as heel (nearest line), so the feet still carry the whole weight."""
+    scenes = GaitScenes({"gait": PARAMS}, extra_heel_sphere=True)
+
+    def extra_sphere_force(plant_context):
+        results = scenes.plant.get_contact_results_output_port().Eval(plant_context)
+        force = 0.0
+        for i in range(results.num_point_pair_contacts()):
+            info = results.point_pair_contact_info(i)
+            if scenes.extra_heel_sphere in (info.point_pair().id_A, info.point_pair().id_B):
+                force += abs(info.contact_force()[2])
+        return force
+
+    samples = scenes.run(standing_positions(scenes.plant, scenes.humanoid), duration=0.1, probe=extra_sphere_force)
+    report = samples[-1]["reports"]["gait"]
+    assert report.state == "V'"
+    assert samples[-1]["probe"] > 20.0  # the extra sphere does carry load
+    total = sum(report.evidence[s].normal_force for s in SIDES)
+    assert total == pytest.approx(weight(scenes), rel=0.02)
 
 
 # --- feet flat ---------------------------------------------------------------------------------------
@@ -237,12 +288,11 @@ def _check_sliding(samples, state, side="left", minimum=10):
         evidence = report.evidence[side]
         assert evidence.tangential_force == pytest.approx(MU_ICE * evidence.normal_force, rel=0.05)
         # the plant state at the report's time (the report is from the update at report.time)
-        # the velocities solved for the step that ends at report.time
-        probe = probe_at(samples, report.time)
+        probe = probe_at(samples, step_end(report))
         touching = probe["bottoms"][side][:, 2] < 0.0
         speeds = np.linalg.norm(probe["velocities"][side][touching][:, [0, 1]], axis=1)
         # the force-weighted mean slip lies within the touching points' speeds
-        assert speeds.min() * 0.97 - 1e-3 <= evidence.slip_speed <= speeds.max() * 1.03 + 1e-3
+        assert speeds.min() * 0.995 - 1e-4 <= evidence.slip_speed <= speeds.max() * 1.005 + 1e-4
     return hits
 
 
@@ -316,6 +366,18 @@ def test_leg_exchange_vi_prime_to_vii_to_i(runs):
     assert i_samples and i_samples[-1]["probe"]["bottoms"]["right"][:, 2].min() > 0.005
 
 
+def test_default_period_sees_the_same_exchange(runs):
+    """The default 3 ms classifier, in the same simulation, reports the same exchange within
+    one of its periods."""
+    _, samples = runs["exchange"]
+    fine, coarse = reports(samples, "gait"), reports(samples, "gait_default")
+    assert coarse[-1].exchange_count == fine[-1].exchange_count == 1
+    assert coarse[-1].support_side == "left"
+    assert abs(coarse[-1].t1 - fine[-1].t1) <= GaitStateParams().period + 1e-9
+    assert {"VI'", "VII", "I"} <= {r.state for r in coarse}
+    assert all(round((r.time - 0.5e-3) / 3e-3, 6).is_integer() for r in coarse[3:])  # k * 3 ms + dt / 2
+
+
 # --- off-table labels -----------------------------------------------------------------------------------
 
 def test_dropped_robot_is_airborne_then_lands(runs):
@@ -326,8 +388,8 @@ def test_dropped_robot_is_airborne_then_lands(runs):
     assert len(airborne) >= 50  # a 3 cm drop lasts sqrt(2 * 0.03 / 9.81) = 78 ms
     for s in airborne:
         report = s["reports"]["gait"]
-        # contact forces at time t come from the geometry at the start of the step, t - dt
-        bottoms = probe_at(samples, report.time - 1e-3)["bottoms"]
+        # the contact geometry of the step the report read is the state at its start
+        bottoms = probe_at(samples, step_end(report) - DT)["bottoms"]
         assert bottoms["left"][:, 2].min() > 0 and bottoms["right"][:, 2].min() > 0
         assert not report.on_table and report.variables == ()
 
@@ -344,10 +406,10 @@ def test_skidding_support_foot_is_support_sliding(runs):
         assert report.support_side == "left" and not report.on_table
         assert support.slip_speed >= EPS and not report.evidence["right"].in_contact
         assert support.tangential_force == pytest.approx(MU_ICE * support.normal_force, rel=0.05)
-        probe = probe_at(samples, report.time)
+        probe = probe_at(samples, step_end(report))
         touching = probe["bottoms"]["left"][:, 2] < 0.0
         speed = np.linalg.norm(probe["velocities"]["left"][touching][:, :2], axis=1).mean()
-        assert speed == pytest.approx(support.slip_speed, rel=0.03, abs=1e-3)
+        assert speed == pytest.approx(support.slip_speed, rel=0.005, abs=1e-4)
 
 
 def test_support_on_heel_only_is_off_table(runs):
