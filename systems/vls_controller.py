@@ -153,6 +153,10 @@ class VlsControllerConfig:
     swing_knee_flexion_rad: float = 0.6
     # How long after an exchange the swing knee is flexed [s].
     swing_knee_duration_s: float = 0.35
+    # With swing_knee_pd: hold the support knee at 0 (straight, against its
+    # limit) instead of leaving it free. The lead: the paper's robot
+    # probably walks upright on nearly straight knees.
+    support_knee_straight: bool = True
     # Knee PD stiffness of swing_knee_pd [N·m/rad].
     knee_pd_kp: float = 150.0
     # Knee PD damping of swing_knee_pd [N·m·s/rad].
@@ -491,6 +495,10 @@ class VlsController(LeafSystem):
                 row = self._actuator_row[f"{side}_knee"]
                 desired[row] = q[joint.position_start()]
                 desired[nu + row] = v[joint.velocity_start()]
+            if c.support_knee_straight:
+                row = self._actuator_row[f"{support_side}_knee"]
+                desired[row] = 0.0
+                desired[nu + row] = 0.0
             if t - t1 < c.swing_knee_duration_s:
                 swing = "left" if support_side == "right" else "right"
                 row = self._actuator_row[f"{swing}_knee"]

@@ -383,3 +383,41 @@ def test_loader_rejects_bad_arguments():
         add_ground(plant, friction=0.0)
     with pytest.raises(ValueError, match="finalized"):
         standing_positions(plant, None)
+
+
+def test_fallen_robot_lies_on_its_body_and_never_self_collides():
+    """Every massive body has collision geometry so that a fall ends on the
+    floor (not through it), and the robot's own geometries are filtered
+    against each other (arms beside the trunk overlap the legs' space)."""
+    builder, plant, scene_graph, model = _scene()
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    # Lying face down, 0.3 m above the floor, everything else at zero.
+    plant.GetJointByName("base_z").set_translation(plant_context, 0.3)
+    plant.GetJointByName("base_pitch").set_angle(plant_context, np.pi / 2)
+    inspector = scene_graph.model_inspector()
+    ids = [gid for index in plant.GetBodyIndices(model.model_instance)
+           for gid in plant.GetCollisionGeometriesForBody(plant.get_body(index))]
+    # Standing straight, the hands overlap nothing but the legs' sagittal
+    # space; whatever overlaps, no pair of robot geometries may be a
+    # candidate for contact.
+    for i, a in enumerate(ids):
+        for b in ids[i + 1:]:
+            assert inspector.CollisionFiltered(a, b), (inspector.GetName(a),
+                                                       inspector.GetName(b))
+    simulator = Simulator(diagram, context)
+    simulator.AdvanceTo(0.6)
+    waist_z = plant.EvalBodyPoseInWorld(
+        plant_context, plant.GetBodyByName("waist")).translation()[2]
+    # Lying on the trunk: the waist (half its 0.1 m thickness and more) stays
+    # above the floor; without body geometry it would fall through it.
+    assert 0.03 < waist_z < 0.3
+    contact_bodies = set()
+    results = plant.get_contact_results_output_port().Eval(plant_context)
+    for k in range(results.num_point_pair_contacts()):
+        info = results.point_pair_contact_info(k)
+        contact_bodies |= {plant.get_body(info.bodyA_index()).name(),
+                           plant.get_body(info.bodyB_index()).name()}
+    assert contact_bodies & {"upper_body", "head", "lower_body", "middle_body",
+                             "waist"}, contact_bodies

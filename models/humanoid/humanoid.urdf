@@ -44,6 +44,17 @@
       <geometry><box size="0.16 0.27 0.1"/></geometry>
       <material name="waist"><color rgba="0.15 0.15 0.2 1"/></material>
     </visual>
+    <collision name="waist_collision">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.16 0.27 0.1"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_static value="0.7"/>
+        <drake:mu_dynamic value="0.7"/>
+        <drake:point_contact_stiffness value="1000000"/>
+        <drake:hunt_crossley_dissipation value="20"/>
+        <drake:relaxation_time value="0.005"/>
+      </drake:proximity_properties>
+    </collision>
   </link>
   <!-- Massless link between waist_pitch and waist_roll (see README). -->
   <link name="waist_roll_link">
@@ -64,6 +75,17 @@
       <geometry><box size="0.18 0.28 0.1"/></geometry>
       <material name="trunk"><color rgba="0.2 0.35 0.7 1"/></material>
     </visual>
+    <collision name="lower_body_collision">
+      <origin xyz="0 0 0.05" rpy="0 0 0"/>
+      <geometry><box size="0.18 0.28 0.1"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_static value="0.7"/>
+        <drake:mu_dynamic value="0.7"/>
+        <drake:point_contact_stiffness value="1000000"/>
+        <drake:hunt_crossley_dissipation value="20"/>
+        <drake:relaxation_time value="0.005"/>
+      </drake:proximity_properties>
+    </collision>
   </link>
   <link name="middle_body">
     <!-- Table 1 middle_body: l = 0.1 m, m = 2 kg; uniform box -->
@@ -77,6 +99,17 @@
       <geometry><box size="0.18 0.28 0.1"/></geometry>
       <material name="trunk"><color rgba="0.2 0.35 0.7 1"/></material>
     </visual>
+    <collision name="middle_body_collision">
+      <origin xyz="0 0 0.05" rpy="0 0 0"/>
+      <geometry><box size="0.18 0.28 0.1"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_static value="0.7"/>
+        <drake:mu_dynamic value="0.7"/>
+        <drake:point_contact_stiffness value="1000000"/>
+        <drake:hunt_crossley_dissipation value="20"/>
+        <drake:relaxation_time value="0.005"/>
+      </drake:proximity_properties>
+    </collision>
   </link>
   <link name="upper_body">
     <!-- Table 1 upper_body: l = 0.41 m, m = 21.5 kg; uniform box -->
@@ -90,6 +123,17 @@
       <geometry><box size="0.2 0.34 0.41"/></geometry>
       <material name="trunk"><color rgba="0.2 0.35 0.7 1"/></material>
     </visual>
+    <collision name="upper_body_collision">
+      <origin xyz="0 0 0.205" rpy="0 0 0"/>
+      <geometry><box size="0.2 0.34 0.41"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_static value="0.7"/>
+        <drake:mu_dynamic value="0.7"/>
+        <drake:point_contact_stiffness value="1000000"/>
+        <drake:hunt_crossley_dissipation value="20"/>
+        <drake:relaxation_time value="0.005"/>
+      </drake:proximity_properties>
+    </collision>
   </link>
   <link name="head">
     <!-- Table 1 head: l = 0.24 m, m = 4.5 kg; uniform sphere -->
@@ -103,6 +147,17 @@
       <geometry><sphere radius="0.12"/></geometry>
       <material name="head"><color rgba="0.95 0.8 0.65 1"/></material>
     </visual>
+    <collision name="head_collision">
+      <origin xyz="0 0 0.12" rpy="0 0 0"/>
+      <geometry><sphere radius="0.12"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_static value="0.7"/>
+        <drake:mu_dynamic value="0.7"/>
+        <drake:point_contact_stiffness value="1000000"/>
+        <drake:hunt_crossley_dissipation value="20"/>
+        <drake:relaxation_time value="0.005"/>
+      </drake:proximity_properties>
+    </collision>
   </link>
   <link name="left_upper_leg">
     <!-- Table 1 upper_leg: l = 0.38 m, m = 7.3 kg; uniform cylinder -->
@@ -116,6 +171,17 @@
       <geometry><cylinder radius="0.075" length="0.38"/></geometry>
       <material name="leg"><color rgba="0.25 0.25 0.3 1"/></material>
     </visual>
+    <collision name="left_upper_leg_collision">
+      <origin xyz="0 0 -0.19" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.075" length="0.38"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_static value="0.7"/>
+        <drake:mu_dynamic value="0.7"/>
+        <drake:point_contact_stiffness value="1000000"/>
+        <drake:hunt_crossley_dissipation value="20"/>
+        <drake:relaxation_time value="0.005"/>
+      </drake:proximity_properties>
+    </collision>
   </link>
   <link name="left_lower_leg">
     <!-- Table 1 lower_leg: l = 0.4 m, m = 3.4 kg; uniform cylinder -->
@@ -129,6 +195,17 @@
       <geometry><cylinder radius="0.05" length="0.4"/></geometry>
       <material name="leg"><color rgba="0.25 0.25 0.3 1"/></material>
     </visual>
+    <collision name="left_lower_leg_collision">
+      <origin xyz="0 0 -0.2" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.05" length="0.4"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_static value="0.7"/>
+        <drake:mu_dynamic value="0.7"/>
+        <drake:point_contact_stiffness value="1000000"/>
+        <drake:hunt_crossley_dissipation value="20"/>
+        <drake:relaxation_time value="0.005"/>
+      </drake:proximity_properties>
+    </collision>
   </link>
   <link name="left_foot">
     <!-- Table 1 foot: l = 0.07 m, m = 1.1 kg; uniform box -->
@@ -219,6 +296,17 @@
       <geometry><cylinder radius="0.045" length="0.31"/></geometry>
       <material name="arm"><color rgba="0.95 0.8 0.65 1"/></material>
     </visual>
+    <collision name="left_upper_arm_collision">
+      <origin xyz="0 0 -0.155" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.31"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_static value="0.7"/>
+        <drake:mu_dynamic value="0.7"/>
+        <drake:point_contact_stiffness value="1000000"/>
+        <drake:hunt_crossley_dissipation value="20"/>
+        <drake:relaxation_time value="0.005"/>
+      </drake:proximity_properties>
+    </collision>
   </link>
   <link name="left_lower_arm">
     <!-- Table 1 lower_arm: l = 0.24 m, m = 1.4 kg; uniform cylinder -->
@@ -232,6 +320,17 @@
       <geometry><cylinder radius="0.035" length="0.24"/></geometry>
       <material name="arm"><color rgba="0.95 0.8 0.65 1"/></material>
     </visual>
+    <collision name="left_lower_arm_collision">
+      <origin xyz="0 0 -0.12" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.035" length="0.24"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_static value="0.7"/>
+        <drake:mu_dynamic value="0.7"/>
+        <drake:point_contact_stiffness value="1000000"/>
+        <drake:hunt_crossley_dissipation value="20"/>
+        <drake:relaxation_time value="0.005"/>
+      </drake:proximity_properties>
+    </collision>
   </link>
   <link name="left_hand">
     <!-- Table 1 hand: l = 0.18 m, m = 0.4 kg; uniform box -->
@@ -245,6 +344,17 @@
       <geometry><box size="0.08 0.03 0.18"/></geometry>
       <material name="arm"><color rgba="0.95 0.8 0.65 1"/></material>
     </visual>
+    <collision name="left_hand_collision">
+      <origin xyz="0 0 -0.09" rpy="0 0 0"/>
+      <geometry><box size="0.08 0.03 0.18"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_static value="0.7"/>
+        <drake:mu_dynamic value="0.7"/>
+        <drake:point_contact_stiffness value="1000000"/>
+        <drake:hunt_crossley_dissipation value="20"/>
+        <drake:relaxation_time value="0.005"/>
+      </drake:proximity_properties>
+    </collision>
   </link>
   <link name="right_upper_leg">
     <!-- Table 1 upper_leg: l = 0.38 m, m = 7.3 kg; uniform cylinder -->
@@ -258,6 +368,17 @@
       <geometry><cylinder radius="0.075" length="0.38"/></geometry>
       <material name="leg"><color rgba="0.25 0.25 0.3 1"/></material>
     </visual>
+    <collision name="right_upper_leg_collision">
+      <origin xyz="0 0 -0.19" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.075" length="0.38"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_static value="0.7"/>
+        <drake:mu_dynamic value="0.7"/>
+        <drake:point_contact_stiffness value="1000000"/>
+        <drake:hunt_crossley_dissipation value="20"/>
+        <drake:relaxation_time value="0.005"/>
+      </drake:proximity_properties>
+    </collision>
   </link>
   <link name="right_lower_leg">
     <!-- Table 1 lower_leg: l = 0.4 m, m = 3.4 kg; uniform cylinder -->
@@ -271,6 +392,17 @@
       <geometry><cylinder radius="0.05" length="0.4"/></geometry>
       <material name="leg"><color rgba="0.25 0.25 0.3 1"/></material>
     </visual>
+    <collision name="right_lower_leg_collision">
+      <origin xyz="0 0 -0.2" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.05" length="0.4"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_static value="0.7"/>
+        <drake:mu_dynamic value="0.7"/>
+        <drake:point_contact_stiffness value="1000000"/>
+        <drake:hunt_crossley_dissipation value="20"/>
+        <drake:relaxation_time value="0.005"/>
+      </drake:proximity_properties>
+    </collision>
   </link>
   <link name="right_foot">
     <!-- Table 1 foot: l = 0.07 m, m = 1.1 kg; uniform box -->
@@ -361,6 +493,17 @@
       <geometry><cylinder radius="0.045" length="0.31"/></geometry>
       <material name="arm"><color rgba="0.95 0.8 0.65 1"/></material>
     </visual>
+    <collision name="right_upper_arm_collision">
+      <origin xyz="0 0 -0.155" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.31"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_static value="0.7"/>
+        <drake:mu_dynamic value="0.7"/>
+        <drake:point_contact_stiffness value="1000000"/>
+        <drake:hunt_crossley_dissipation value="20"/>
+        <drake:relaxation_time value="0.005"/>
+      </drake:proximity_properties>
+    </collision>
   </link>
   <link name="right_lower_arm">
     <!-- Table 1 lower_arm: l = 0.24 m, m = 1.4 kg; uniform cylinder -->
@@ -374,6 +517,17 @@
       <geometry><cylinder radius="0.035" length="0.24"/></geometry>
       <material name="arm"><color rgba="0.95 0.8 0.65 1"/></material>
     </visual>
+    <collision name="right_lower_arm_collision">
+      <origin xyz="0 0 -0.12" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.035" length="0.24"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_static value="0.7"/>
+        <drake:mu_dynamic value="0.7"/>
+        <drake:point_contact_stiffness value="1000000"/>
+        <drake:hunt_crossley_dissipation value="20"/>
+        <drake:relaxation_time value="0.005"/>
+      </drake:proximity_properties>
+    </collision>
   </link>
   <link name="right_hand">
     <!-- Table 1 hand: l = 0.18 m, m = 0.4 kg; uniform box -->
@@ -387,6 +541,17 @@
       <geometry><box size="0.08 0.03 0.18"/></geometry>
       <material name="arm"><color rgba="0.95 0.8 0.65 1"/></material>
     </visual>
+    <collision name="right_hand_collision">
+      <origin xyz="0 0 -0.09" rpy="0 0 0"/>
+      <geometry><box size="0.08 0.03 0.18"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_static value="0.7"/>
+        <drake:mu_dynamic value="0.7"/>
+        <drake:point_contact_stiffness value="1000000"/>
+        <drake:hunt_crossley_dissipation value="20"/>
+        <drake:relaxation_time value="0.005"/>
+      </drake:proximity_properties>
+    </collision>
   </link>
   <joint name="left_hip" type="revolute">
     <parent link="waist"/>
@@ -677,4 +842,24 @@
       <mechanicalReduction>1</mechanicalReduction>
     </actuator>
   </transmission>
+  <drake:collision_filter_group name="humanoid_body">
+    <drake:member link="waist"/>
+    <drake:member link="lower_body"/>
+    <drake:member link="middle_body"/>
+    <drake:member link="upper_body"/>
+    <drake:member link="head"/>
+    <drake:member link="left_upper_leg"/>
+    <drake:member link="left_lower_leg"/>
+    <drake:member link="left_foot"/>
+    <drake:member link="left_upper_arm"/>
+    <drake:member link="left_lower_arm"/>
+    <drake:member link="left_hand"/>
+    <drake:member link="right_upper_leg"/>
+    <drake:member link="right_lower_leg"/>
+    <drake:member link="right_foot"/>
+    <drake:member link="right_upper_arm"/>
+    <drake:member link="right_lower_arm"/>
+    <drake:member link="right_hand"/>
+    <drake:ignored_collision_filter_group name="humanoid_body"/>
+  </drake:collision_filter_group>
 </robot>

@@ -199,6 +199,28 @@ def _body_link(body: str, table_link: str, p: HumanoidParams) -> list[str]:
         f'<color rgba="{_xyz(color)}"/></material>',
         "    </visual>",
     ]
+    if table_link != "foot":
+        # Body collision geometry (the visual solid): only so that a robot
+        # that falls lands on its body instead of sinking through the floor,
+        # and the gait-state system can report the fall from the contact.
+        # The robot's own geometries never collide with each other (see the
+        # collision filter group at the end of the file).
+        lines += [
+            f'    <collision name="{body}_collision">',
+            f'      <origin xyz="{_xyz(center)}" rpy="0 0 0"/>',
+            f"      <geometry>{_geometry_xml(shape, size)}</geometry>",
+            "      <drake:proximity_properties>",
+            f'        <drake:mu_static value="{_f(p.friction)}"/>',
+            f'        <drake:mu_dynamic value="{_f(p.friction)}"/>',
+            f'        <drake:point_contact_stiffness '
+            f'value="{_f(p.point_contact_stiffness)}"/>',
+            f'        <drake:hunt_crossley_dissipation '
+            f'value="{_f(p.hunt_crossley_dissipation)}"/>',
+            f'        <drake:relaxation_time '
+            f'value="{_f(p.relaxation_time)}"/>',
+            "      </drake:proximity_properties>",
+            "    </collision>",
+        ]
     if table_link == "foot":
         side = body.split("_")[0]
         r = p.contact_sphere_radius
@@ -307,5 +329,21 @@ def humanoid_urdf(params: HumanoidParams, *, planar_base: bool = True) -> str:
             "    </actuator>",
             "  </transmission>",
         ]
+    # No self-collision: the legs are confined to the sagittal plane and the
+    # arms hang beside the trunk, so the robot's own geometries may overlap.
+    out += ['  <drake:collision_filter_group name="humanoid_body">']
+    out += [f'    <drake:member link="{link}"/>' for link in _collision_links()]
+    out += ['    <drake:ignored_collision_filter_group name="humanoid_body"/>',
+            "  </drake:collision_filter_group>"]
     out.append("</robot>")
     return "\n".join(out) + "\n"
+
+
+def _collision_links() -> list[str]:
+    """Every link that carries collision geometry."""
+    links = ["waist", "lower_body", "middle_body", "upper_body", "head"]
+    for side in SIDES:
+        links += [f"{side}_{link}" for link in ("upper_leg", "lower_leg",
+                                                 "foot", "upper_arm",
+                                                 "lower_arm", "hand")]
+    return links
