@@ -300,7 +300,8 @@ def gain_statistics(run: dict, transient_steps: int) -> dict:
 
 
 # ---------------------------------------------------------------- figures
-def _time_series_figure(path: Path, runs: list[dict], index_name: str, title: str, window) -> None:
+def _time_series_figure(path: Path, runs: list[dict], index_name: str, title: str, window,
+                        shade_toe_pivot: bool = False) -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(9, 4))
@@ -308,10 +309,20 @@ def _time_series_figure(path: Path, runs: list[dict], index_name: str, title: st
         t = run["t"]
         if len(t) == 0:
             continue
+        color = GAIN_COLORS.get(run["name"])
         values = run["drm"][:, run["names"].index(index_name)]
         mask = (t >= window[0]) & (t <= window[1])
         label = f"{run['name']} Kp = diag{[int(k) if float(k).is_integer() else k for k in run['kp']]}"
-        ax.plot(t[mask], values[mask], lw=0.8, color=GAIN_COLORS.get(run["name"]), label=label)
+        if run["fell"]:
+            label += f", fell at {run['fell_at_s']:.2f} s"
+        ax.plot(t[mask], values[mask], lw=0.8, color=color, label=label)
+        if shade_toe_pivot and mask.any():
+            # Support toe-pivot phases (q1 present): where the knee's ellipse appears.
+            toe = run["drm"][:, run["names"].index("toe_pivot")] > 0.5
+            edges = np.flatnonzero(np.diff(np.concatenate([[0], toe[mask].astype(int), [0]])))
+            tm = t[mask]
+            for a, b in zip(edges[0::2], edges[1::2]):
+                ax.axvspan(tm[a], tm[b - 1], color=color, alpha=0.08, lw=0)
     ax.set_xlim(*window)
     ax.set_xlabel("t [s]")
     ax.set_ylabel(f"{index_name.upper()} (singular values x100)")
@@ -368,7 +379,9 @@ def _snapshot_figure(path: Path, run: dict, letter: str, scale: float) -> None:
                 ends = np.array([c - r[0] * u[:, 0], c + r[0] * u[:, 0]])
                 ax.plot(ends[:, 0], ends[:, 1], "-", color="tab:red", lw=2.5)
             ax.plot(*c, "o", color="tab:red", ms=3)
-            ax.annotate(f"{e['label'].replace('support_', '')} ({e['dimension']}-D)", c, fontsize=6,
+            radii_text = ", ".join(f"{v:.3g}" for v in np.asarray(e["radii"])[:e["dimension"]])
+            ax.annotate(f"{e['label'].replace('support_', '')} {e['dimension']}-D"
+                        + (f" ({radii_text})" if radii_text else ""), c, fontsize=6,
                         xytext=(4, 4), textcoords="offset points")
         ax.set_aspect("equal")
         ax.set_xlabel("x [m]")
@@ -396,9 +409,11 @@ def write_outputs(folder: Path, runs: list[dict], *, duration_s: float, transien
     _time_series_figure(folder / FIGURE_FILES["fig14"], runs, "drmsi", "DRMSI along the walk (paper Fig. 14)", until)
     _time_series_figure(folder / FIGURE_FILES["fig15"], runs, "rmsi", "RMSI along the walk (paper Fig. 15)", until)
     _time_series_figure(folder / FIGURE_FILES["fig16"], runs, "drmsi",
-                        f"DRMSI, {zoom[0]:.1f} to {zoom[1]:.1f} s (paper Fig. 16)", zoom)
+                        f"DRMSI, {zoom[0]:.1f} to {zoom[1]:.1f} s (paper Fig. 16; shaded: support toe pivot)",
+                        zoom, shade_toe_pivot=True)
     _time_series_figure(folder / FIGURE_FILES["fig17"], runs, "rmsi",
-                        f"RMSI, {zoom[0]:.1f} to {zoom[1]:.1f} s (paper Fig. 17)", zoom)
+                        f"RMSI, {zoom[0]:.1f} to {zoom[1]:.1f} s (paper Fig. 17; shaded: support toe pivot)",
+                        zoom, shade_toe_pivot=True)
     files.update(FIGURE_FILES)
     scale = snapshot_drawing_scale(runs)
     for letter, run in zip(_FIG13_LETTERS, runs):

@@ -22,6 +22,7 @@ import typing
 
 from pydrake.common.yaml import yaml_dump_typed, yaml_load, yaml_load_typed
 
+from systems.drm_monitor import DrmMonitorConfig, monitor_params_from_config
 from systems.vls_controller import (
     CONTROLLER_MODES, DESIRED_HEAD_RULES, HIP_FEEDFORWARD_DIRECTIONS, VlsControllerConfig)
 
@@ -112,8 +113,9 @@ class GaitConfig:
     min_normal_force_n: float = 1.0
     # Support leg at t = 0 ("left" or "right").
     initial_support_side: str = "right"
-    # Update period of the gait-state system [s].
-    period_s: float = 1.0e-3
+    # Update period of the gait-state system [s]: the paper's 3 ms sampling
+    # (also the controller's period, so t1 is known at every control update).
+    period_s: float = 3.0e-3
 
 
 @dataclass
@@ -128,7 +130,11 @@ class LoggingConfig:
 
 @dataclass
 class Scenario:
-    """A complete walking run: plant, target, sensor, controller, gait and fall settings."""
+    """A complete walking run: plant, target, sensor, controller, gait and fall settings.
+
+    The field defaults are neutral values (every added controller term off);
+    the default *scenario* is diagrams/scenarios/default.yaml.
+    """
 
     # Short name, written to summary.json.
     name: str = "default"
@@ -156,6 +162,8 @@ class Scenario:
     fall: FallConfig = field(default_factory=FallConfig)
     # Logging.
     logging: LoggingConfig = field(default_factory=LoggingConfig)
+    # DRM along the walk (systems/drm_monitor.py): off by default.
+    drm_monitor: DrmMonitorConfig = field(default_factory=DrmMonitorConfig)
 
 
 def _require(condition: bool, key: str, message: str) -> None:
@@ -207,6 +215,8 @@ def validate_scenario(scenario: Scenario) -> Scenario:
              "controller.gravity_compensation_fraction", "must be in [0, 1]")
     _require(c.posture_pd_kp >= 0, "controller.posture_pd_kp", "must be >= 0")
     _require(c.posture_pd_kd >= 0, "controller.posture_pd_kd", "must be >= 0")
+    _require(0 < c.swing_knee_unload_fraction <= 1, "controller.swing_knee_unload_fraction",
+             "must be in (0, 1]")
     _require(0 < c.sole_torque_fraction <= 1, "controller.sole_torque_fraction", "must be in (0, 1]")
     _require(c.exchange_min_advance_m >= 0, "controller.exchange_min_advance_m", "must be >= 0")
     _require(c.trunk_kp >= 0, "controller.trunk_kp", "must be >= 0")
@@ -221,6 +231,11 @@ def validate_scenario(scenario: Scenario) -> Scenario:
     _require(s.fall.check_period_s > 0, "fall.check_period_s", "must be > 0")
     _require(s.logging.log_period_s > 0, "logging.log_period_s", "must be > 0")
     _require(s.logging.meshcat_period_s > 0, "logging.meshcat_period_s", "must be > 0")
+    _require(s.drm_monitor.period_s > 0, "drm_monitor.period_s", "must be > 0")
+    try:
+        monitor_params_from_config(s.drm_monitor, task_point_m=s.controller.camera_offset_m)
+    except ValueError as e:
+        raise ScenarioError(f"scenario key 'drm_monitor': {e}") from None
     return scenario
 
 

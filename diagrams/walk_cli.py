@@ -26,10 +26,12 @@ Definitions:
 - *cycle*: a step whose run-length state sequence between its two exchanges
   is VII, I, II, IV, VI, VI' (the paper's I -> II -> IV -> VI -> VI' -> VII -> I
   read from one exchange into VII to the next);
-- *neck limit cycle*: Poincaré section at the exchanges. For each exchange,
-  the neck position relative to the new support foot (x, y, z) and the neck
-  velocity; the measure is the RMS distance of the last half of these points
-  from their mean (small = the neck returns to the same point each step).
+- *neck limit cycle*: Poincaré section at the exchanges, left- and
+  right-support exchanges separately (a gait cycle is two steps). For each
+  exchange, the neck position (x relative to the new support foot, world y,
+  z) and velocity; the measure is the RMS distance of the last half of each
+  side's points from their mean, the larger side reported (small = the neck
+  returns to the same point every cycle).
 
 Exit status: 0 on success (a fall is a result, not an error), 1 when the
 simulation failed (what was logged is still written), 2 on bad input.
@@ -122,22 +124,37 @@ def step_metrics(times, exchange_count, support_is_left, foot_x, waist_x):
     return steps, lengths, speed, idx
 
 
-def neck_limit_cycle(neck, neck_velocity, support_foot_xy, idx):
-    """RMS spread [m or m/s mixed, reported separately] of the Poincaré points at exchanges."""
-    if len(idx) < 6:
+def neck_limit_cycle(neck, neck_velocity, support_foot_xy, idx, support_is_left):
+    """Poincaré section of the neck at the exchanges, one section per support side.
+
+    A gait cycle is two steps (the upper body rolls left, then right), so the
+    points of left-support and right-support exchanges are compared among
+    themselves: for each side, the RMS distance of the last half of its
+    points from their mean, in position (x relative to the new support foot,
+    world y, z) [m] and velocity [m/s]; the measure is the larger of the two
+    sides.
+    """
+    if len(idx) < 8:
         return None
     rel = neck[idx].copy()
     rel[:, 0] -= support_foot_xy[idx, 0]
     points = np.hstack([rel, neck_velocity[idx]])
-    half = points[len(points) // 2:]
-    spread = half - half.mean(axis=0)
-    return {
-        "section": "neck at each leg exchange, relative to the new support foot (x, z) and world y",
-        "points_used": int(len(half)),
-        "position_rms_m": float(np.sqrt(np.mean(np.sum(spread[:, :3] ** 2, axis=1)))),
-        "velocity_rms_mps": float(np.sqrt(np.mean(np.sum(spread[:, 3:] ** 2, axis=1)))),
-        "mean_position_m": half[:, :3].mean(axis=0).tolist(),
-    }
+    left = np.asarray(support_is_left)[idx] > 0.5
+    result = {"section": "neck at each leg exchange: x relative to the new support foot, "
+                         "world y and z; left- and right-support exchanges separately"}
+    position, velocity = [], []
+    for name, mask in (("left", left), ("right", ~left)):
+        side = points[mask]
+        half = side[len(side) // 2:]
+        spread = half - half.mean(axis=0)
+        position.append(float(np.sqrt(np.mean(np.sum(spread[:, :3] ** 2, axis=1)))))
+        velocity.append(float(np.sqrt(np.mean(np.sum(spread[:, 3:] ** 2, axis=1)))))
+        result[f"{name}_support"] = {
+            "points_used": int(len(half)), "position_rms_m": position[-1],
+            "velocity_rms_mps": velocity[-1], "mean_position_m": half[:, :3].mean(axis=0).tolist()}
+    result["position_rms_m"] = max(position)
+    result["velocity_rms_mps"] = max(velocity)
+    return result
 
 
 # ---------------------------------------------------------------- figures
@@ -164,14 +181,17 @@ def _figures(out: Path, data: dict, idx, n_transient: int, state_labels):
     fig.tight_layout(), fig.savefig(out / "neck_views.png", dpi=120), plt.close(fig)
 
     codes = data["gait_vector"][:, 0]
-    fig, ax = plt.subplots(figsize=(10, 4))
-    ax.step(t, codes, where="post", lw=0.8)
     ticks = sorted(state_labels)
-    ax.set_yticks(ticks, [state_labels[c] for c in ticks])
-    ax2 = ax.twinx()
-    ax2.plot(t, data["gait_vector"][:, 1], "r-", lw=0.5, alpha=0.6)
-    ax2.set_ylabel("support is left", color="r")
-    ax.set_xlabel("t [s]"), ax.set_title("Gait state (Table 2) over time")
+    fig, panels = plt.subplots(2, 1, figsize=(10, 7))
+    zoom = t >= max(t[-1] - 3.0, 0.0)
+    for ax, mask, title in ((panels[0], slice(None), "whole run"),
+                            (panels[1], zoom, "last 3 s")):
+        ax.step(t[mask], codes[mask], where="post", lw=0.8)
+        ax.set_yticks(ticks, [state_labels[c] for c in ticks])
+        ax2 = ax.twinx()
+        ax2.plot(t[mask], data["gait_vector"][mask, 1], "r-", lw=0.5, alpha=0.6)
+        ax2.set_ylabel("support is left", color="r")
+        ax.set_xlabel("t [s]"), ax.set_title(f"Gait state (Table 2), {title}")
     fig.tight_layout(), fig.savefig(out / "gait_timeline.png", dpi=120), plt.close(fig)
 
     fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
@@ -183,11 +203,11 @@ def _figures(out: Path, data: dict, idx, n_transient: int, state_labels):
     for k, name in enumerate(("|tau_h|", "tau_t5", "tau_w11", "|tau_gravity|")):
         axes[1].plot(t, terms[:, k], lw=0.8, label=name)
     axes[1].legend(), axes[1].set_ylabel("N m"), axes[1].set_title("Torque terms")
-    u = data["actuation"]
+    u = data["net_actuation"] if "net_actuation" in data else data["actuation"]
     for k, name in enumerate(data["actuator_names"]):
         axes[2].plot(t, u[:, k], lw=0.5, label=name)
     axes[2].legend(fontsize=5, ncol=4), axes[2].set_ylabel("N m"), axes[2].set_xlabel("t [s]")
-    axes[2].set_title("Actuation")
+    axes[2].set_title("Joint torques applied (controller + Drake joint PD)")
     fig.tight_layout(), fig.savefig(out / "head_error_torques.png", dpi=120), plt.close(fig)
 
 
@@ -306,7 +326,8 @@ def run(args) -> int:
         ts = state_log.sample_times()
         x = state_log.data().T
         data = {"t": ts, "state": x}
-        for name in ("gait_vector", "actuation", "head_error", "torque_terms", "desired_head"):
+        for name in ("gait_vector", "actuation", "net_actuation", "head_error", "torque_terms",
+                     "desired_head"):
             data[name] = _aligned((logs[name].sample_times(), logs[name].data()), ts)
         instance = handles.humanoid.model_instance
         scratch = plant.CreateDefaultContext()
@@ -338,7 +359,7 @@ def run(args) -> int:
             ts, exchange_count, gv[:, 1], {s: foot_W[s][:, 0] for s in feet}, waist_W[:, 0])
         sequences = step_sequences(labels, exchange_count)
         support_xy = np.where((gv[:, 1] > 0.5)[:, None], foot_W["left"], foot_W["right"])
-        limit_cycle = neck_limit_cycle(neck, neck_velocity, support_xy, idx)
+        limit_cycle = neck_limit_cycle(neck, neck_velocity, support_xy, idx, gv[:, 1])
         n_transient = min(TRANSIENT_STEPS, max(len(idx) // 2, 0))
         summary = {
             "scenario": scenario.name,

@@ -11,10 +11,9 @@ Data flow::
     plant.contact_results, plant.state ──> gait_state ──gait_report──> vls_controller ──actuation──> plant
     plant.state ─────────────────────────────────────────┘
 
-Extension point for the DRM monitor (helper E): it needs
-``plant.get_state_output_port()`` and ``gait_state.GetOutputPort("gait_report")``;
-both are reachable from :class:`WalkingHandles`. Add the system and its
-logger in the block marked "DRM monitor" below.
+With ``scenario.drm_monitor.enabled`` the DRM monitor (systems/drm_monitor.py)
+is added, fed by the plant state and the gait report, with its ``drm_vector``
+logger (and its Meshcat ellipsoids when a Meshcat is given).
 """
 
 from dataclasses import dataclass, field
@@ -31,6 +30,7 @@ from pydrake.systems.primitives import LogVectorOutput
 
 from diagrams.scenario import Scenario, validate_scenario
 from models.humanoid import add_ground, add_humanoid, load_humanoid_params, standing_positions
+from systems.drm_monitor import add_walk_drm_monitor
 from systems.gait_state import GaitStateParams, GaitStateSystem
 from systems.pose_sensor import HeadPoseSensor
 from systems.support_rooted import SupportRootedDynamics
@@ -49,15 +49,16 @@ class WalkingHandles:
     gait_state: GaitStateSystem
     controller: VlsController
     support_rooted: SupportRootedDynamics
-    # VectorLogSinks by name: "state", "gait_vector", "actuation", "head_error",
-    # "torque_terms", "desired_head".
+    # VectorLogSinks by name: "state", "gait_vector", "actuation" (controller
+    # output), "net_actuation" (plus Drake's joint PD, as applied), "head_error",
+    # "torque_terms", "desired_head" (and "drm_vector" with the DRM monitor).
     loggers: dict
     # Full plant state [q; v] at t = 0 (set by set_initial_state).
     initial_state: np.ndarray
     # Joint names held by Drake's PD (empty unless controller.posture_pd is used).
     posture_pd_joints: tuple = ()
     meshcat_visualizer: object = None
-    # Systems added later by extensions (e.g. the DRM monitor), by name.
+    # Optional systems by name: "drm_monitor", "drm_meshcat".
     extras: dict = field(default_factory=dict)
 
     def set_initial_state(self, root_context) -> None:
@@ -187,8 +188,16 @@ def build_walking_diagram(scenario: Scenario, *, meshcat=None):
         builder.Connect(controller.GetOutputPort("pd_desired_state"),
                         plant.get_desired_state_input_port(humanoid.model_instance))
 
-    # DRM monitor (helper E): add here, fed by plant.get_state_output_port()
-    # and gait_state.GetOutputPort("gait_report"); put it in handles.extras.
+    # DRM monitor (scenario.drm_monitor.enabled): DRM of the support-rooted
+    # chain along the walk, fed by the plant state and the gait report.
+    extras = {}
+    if scenario.drm_monitor.enabled:
+        monitor, drawer = add_walk_drm_monitor(
+            builder, scenario=scenario, plant=plant, humanoid=humanoid,
+            support_rooted=support_rooted, gait_state=gait_state, meshcat=meshcat)
+        extras["drm_monitor"] = monitor
+        if drawer is not None:
+            extras["drm_meshcat"] = drawer
 
     # Loggers.
     period = scenario.logging.log_period_s
@@ -197,12 +206,19 @@ def build_walking_diagram(scenario: Scenario, *, meshcat=None):
             ("state", plant.get_state_output_port(humanoid.model_instance)),
             ("gait_vector", gait_state.GetOutputPort("gait_vector")),
             ("actuation", controller.GetOutputPort("actuation")),
+            # Controller actuation plus Drake's joint-PD torques, as applied.
+            ("net_actuation", plant.get_net_actuation_output_port(humanoid.model_instance)),
             ("head_error", controller.GetOutputPort("head_error")),
             ("torque_terms", controller.GetOutputPort("torque_terms")),
             ("desired_head", controller.GetOutputPort("desired_head"))):
         logger = LogVectorOutput(port, builder, publish_period=period)
         logger.set_name(f"{name}_logger")
         loggers[name] = logger
+    if "drm_monitor" in extras:
+        logger = LogVectorOutput(extras["drm_monitor"].GetOutputPort("drm_vector"), builder,
+                                 publish_period=scenario.drm_monitor.period_s)
+        logger.set_name("drm_vector_logger")
+        loggers["drm_vector"] = logger
 
     # Optional Meshcat visualizer (its recording becomes the static HTML).
     visualizer = None
@@ -217,5 +233,5 @@ def build_walking_diagram(scenario: Scenario, *, meshcat=None):
         plant=plant, scene_graph=scene_graph, humanoid=humanoid, target_body=target_body,
         pose_sensor=pose_sensor, gait_state=gait_state, controller=controller,
         support_rooted=support_rooted, loggers=loggers, initial_state=initial_state,
-        posture_pd_joints=posture_joints, meshcat_visualizer=visualizer)
+        posture_pd_joints=posture_joints, meshcat_visualizer=visualizer, extras=extras)
     return diagram, handles

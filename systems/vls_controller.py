@@ -29,17 +29,31 @@ Choices this project makes where the paper is silent (each a parameter):
   foot origin at each leg exchange and held until the next). Height and pitch
   of Hd are fixed world values; its lateral position copies the head's (the
   lateral error is not controlled).
-- The "swing hip" of eq. 32 is the hip of gait_report.swing_side; the sign of
-  eq. 33 is + with the right leg as support, - with the left.
+- The "swing hip" of eq. 32 is the hip of the swing side; a positive tau_t5
+  is read as hip flexion (``hip_feedforward_positive``); the sign of eq. 33
+  is + with the right leg as support, - with the left.
+- Support side, t1 and toe pivot come from the gait-state system's
+  ``gait_report`` (optionally filtered, see ``exchange_filter``).
 
-Modes: ``"paper"`` applies exactly eq. 30-33. ``"augmented"`` adds each term
-whose switch is on:
+Modes: ``"paper"`` applies exactly eq. 30-33 and nothing else.
+``"augmented"`` adds each term whose switch is on (reasons and measurements
+in the field comments of :class:`VlsControllerConfig` and the README):
 
-- ``gravity_compensation``: + fraction * g(q) of the support-rooted chain
-  (eq. 1's gravity term, mapped to the actuators, q1 dropped). Reason: with
-  Kz = 1100 N/m the head law alone sags ~mg/Kz = 0.57 m under the body's weight.
-- ``posture_pd``: Drake's own implicit joint PD (set up by the diagram
-  builder, not here), so nothing in this system.
+- ``gravity_compensation``: + g(q) of the support-rooted chain (Drake's
+  -tau_g), not on the swing leg, not on a pivoting ankle (tau_1 = 0 as ever);
+- ``posture_pd``: Drake's implicit joint PD holds trunk, arms and neck;
+- ``trunk_upright``: Drake's implicit PD on the support hip keeps the pelvis
+  upright (desired hip state computed here each update);
+- ``swing_knee_pd``: Drake's implicit knee PD: swing knee flexed after t1,
+  then extended for landing; support knee straight (optional);
+- ``ankle_within_sole``: the support ankle torque is clipped to what the
+  sole can react (centre of pressure between heel and toe);
+- ``exchange_filter``: support toggles that are not a step forward are
+  ignored by the law.
+
+The Drake-PD terms need the plant's desired-state input: this system
+outputs it on ``pd_desired_state`` (present only when one of them is on);
+the gains are set on the plant's actuators by diagrams/walking.py.
 
 The law is evaluated every ``control_period_s`` (3 ms, the paper's sampling
 time) in a periodic discrete update and held (zero-order hold).
@@ -55,7 +69,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 PAPER_PATTERN = ("pitch", "x", "z")
-DESIRED_HEAD_RULES = ("fixed", "advancing", "ahead_of_support_foot")
+DESIRED_HEAD_RULES = ("fixed", "advancing", "ahead_of_support_foot", "advancing_from_support_foot")
 CONTROLLER_MODES = ("paper", "augmented")
 HIP_FEEDFORWARD_DIRECTIONS = ("flexion", "extension")
 
@@ -91,7 +105,9 @@ class VlsControllerConfig:
     # open): "fixed" keeps Hd where it starts; "advancing" moves Hd forward at
     # desired_head_speed_mps from t = 0; "ahead_of_support_foot" puts Hd
     # desired_head_lead_m ahead of the support foot origin, re-placed at each
-    # leg exchange and held in between.
+    # leg exchange and held in between; "advancing_from_support_foot" puts Hd
+    # there at each exchange and then moves it forward at
+    # desired_head_speed_mps until the next.
     desired_head_rule: str = "advancing"
     # World height of the desired head frame origin (the neck) [m].
     desired_head_height_m: float = 1.40
@@ -153,6 +169,14 @@ class VlsControllerConfig:
     swing_knee_flexion_rad: float = 0.6
     # How long after an exchange the swing knee is flexed [s].
     swing_knee_duration_s: float = 0.35
+    # The swing knee is flexed only while the swing foot carries less than
+    # this fraction of the robot's weight (not while it still holds the body
+    # in double support), in (0, 1].
+    swing_knee_unload_fraction: float = 0.25
+    # With swing_knee_pd: after swing_knee_duration_s the swing knee's target
+    # is 0, extending the leg for landing (False: its own sampled state, and
+    # it lands bent).
+    swing_knee_extend: bool = True
     # With swing_knee_pd: hold the support knee at 0 (straight, against its
     # limit) instead of leaving it free. The issue's lead: the paper's robot
     # probably walks upright on nearly straight knees.
@@ -252,6 +276,9 @@ class VlsController(LeafSystem):
       - ``head_error``: dpsi = (pitch [rad], x [m], z [m]) of eq. 30, world axes.
       - ``torque_terms``: [|tau_h|, tau_t5, tau_w11, |tau_gravity|] [N·m], for logs.
       - ``desired_head``: (x, z, pitch) of Sigma_Hd in the world [m, m, rad].
+      - ``pd_desired_state`` (only with posture_pd, trunk_upright or
+        swing_knee_pd): desired [q; v] of Drake's joint PD, actuator order
+        [rad, rad/s]; entries of actuators without PD gains are ignored.
 
     Discrete state: the held actuation, head error and torque terms, and the
     desired-head memory (x reference [m], last exchange count) used by the rule.
@@ -353,6 +380,8 @@ class VlsController(LeafSystem):
         c = self._config
         if c.desired_head_rule == "advancing":
             return memory[0] + c.desired_head_speed_mps * t
+        if c.desired_head_rule == "advancing_from_support_foot":
+            return memory[0] + c.desired_head_speed_mps * (t - memory[6])
         return memory[0]
 
     def _X_WHd(self, x_d: float, y_d: float) -> RigidTransform:
@@ -365,7 +394,7 @@ class VlsController(LeafSystem):
         self._set_plant_state(context)
         c = self._config
         report = self._gait_report_input.Eval(context)
-        if c.desired_head_rule == "ahead_of_support_foot":
+        if c.desired_head_rule in ("ahead_of_support_foot", "advancing_from_support_foot"):
             x_ref = self._foot_x(report.support_side) + c.desired_head_lead_m
         else:
             x_ref = self._head_position()[0] + c.desired_head_lead_m
@@ -396,7 +425,8 @@ class VlsController(LeafSystem):
                 if not c.uses("exchange_filter") or advance >= c.exchange_min_advance_m:
                     memory[5] = 1.0 if report.support_side == "left" else 0.0
                     memory[6] = report.t1
-                    if c.desired_head_rule == "ahead_of_support_foot":
+                    if c.desired_head_rule in ("ahead_of_support_foot",
+                                               "advancing_from_support_foot"):
                         memory[0] = self._foot_x(report.support_side) + c.desired_head_lead_m
             elif not c.uses("exchange_filter"):
                 memory[6] = report.t1
@@ -462,9 +492,10 @@ class VlsController(LeafSystem):
             u[row] = float(np.clip(u[row], -f * self._heel_distance, f * self._toe_distance))
 
         if self._pd_state is not None:
-            q0 = context.get_discrete_state(self._q0_state).get_value()
+            q0 = np.array(discrete_state.get_vector(self._q0_state).get_value())
             discrete_state.get_mutable_vector(self._pd_state).SetFromVector(
-                self.pd_desired_state(support, q0, t, t1))
+                self.pd_desired_state(support, q0, t, t1,
+                                      report.evidence[swing].normal_force))
 
         discrete_state.get_mutable_vector(self._actuation_state).SetFromVector(u)
         discrete_state.get_mutable_vector(self._error_state).SetFromVector(dpsi)
@@ -475,7 +506,7 @@ class VlsController(LeafSystem):
         discrete_state.get_mutable_vector(self._memory_state).SetFromVector(memory)
 
     def pd_desired_state(self, support_side: str, q0, t: float = 0.0,
-                         t1: float = 0.0) -> np.ndarray:
+                         t1: float = 0.0, swing_load: float | None = None) -> np.ndarray:
         """Desired [q; v] (actuator order) for Drake's joint PD (posture_pd, trunk_upright)."""
         c = self._config
         nu = self._nu
@@ -499,10 +530,15 @@ class VlsController(LeafSystem):
                 row = self._actuator_row[f"{support_side}_knee"]
                 desired[row] = 0.0
                 desired[nu + row] = 0.0
-            if t - t1 < c.swing_knee_duration_s:
-                swing = "left" if support_side == "right" else "right"
-                row = self._actuator_row[f"{swing}_knee"]
+            swing = "left" if support_side == "right" else "right"
+            load = swing_load if swing_load is not None else 0.0
+            row = self._actuator_row[f"{swing}_knee"]
+            if (t - t1 < c.swing_knee_duration_s
+                    and load < c.swing_knee_unload_fraction * self._weight):
                 desired[row] = c.swing_knee_flexion_rad
+                desired[nu + row] = 0.0
+            elif c.swing_knee_extend and t - t1 >= c.swing_knee_duration_s:
+                desired[row] = 0.0
                 desired[nu + row] = 0.0
         if c.uses("trunk_upright"):
             X_WP = self._plant.EvalBodyPoseInWorld(self._plant_context, self._waist_body)

@@ -69,6 +69,14 @@ def test_statistics_match_the_logged_drm_vectors(study):
             assert entry["drmsi_mean_step_range"] is None
         # The shape index is a sum of non-negative volumes.
         assert np.all(drmsi >= 0) and np.all(rmsi >= 0)
+        # Along the walk too: flat support foot -> fixed ankle, knee segment;
+        # toe pivot -> ankle segment, knee ellipse.
+        v = log["drm_vector"]
+        toe = v[:, names.index("toe_pivot")] > 0.5
+        knee = v[:, names.index("drm_rank.support_knee")]
+        ankle = v[:, names.index("drm_rank.support_ankle")]
+        assert np.all(knee[~toe] == 1) and np.all(ankle[~toe] == 0)
+        assert np.all(knee[toe] == 2) and np.all(ankle[toe] == 1)
 
 
 def test_figures_are_written(study):

@@ -202,3 +202,35 @@ def test_ports_and_bad_config(free_model):
         VlsController(plant=plant, humanoid=humanoid, support_rooted=support_rooted,
                       config=VlsControllerConfig(desired_head_rule="teleport"), X_WR=X_WR,
                       gait_report_model=_report("right"))
+
+
+@pytest.mark.parametrize("t", [0.1, 0.6])
+def test_drake_pd_desired_state(free_model, t):
+    """trunk_upright, swing_knee_pd and posture_pd targets, from hand formulas."""
+    plant, humanoid, support_rooted = free_model
+    context = _posture(plant, humanoid)
+    plant.GetJointByName("base_pitch").set_angle(context, 0.07)
+    plant.GetJointByName("base_pitch").set_angular_rate(context, -0.3)
+    X_HR = plant.EvalBodyPoseInWorld(context, plant.GetBodyByName("head")).inverse().multiply(X_WR)
+    config = VlsControllerConfig(mode="augmented", posture_pd=True, trunk_upright=True,
+                                 swing_knee_pd=True, support_knee_straight=True,
+                                 trunk_pitch_rad=0.02, swing_knee_flexion_rad=0.8,
+                                 swing_knee_duration_s=0.45)
+    controller, c = _controller(plant, humanoid, support_rooted, config, _report("right"),
+                                context, X_HR, t)
+    desired = controller.GetOutputPort("pd_desired_state").Eval(c)
+    nu = plant.num_actuators()
+
+    def row(name):
+        return plant.GetJointActuatorByName(name).input_start()
+
+    hip = plant.GetJointByName("right_hip")
+    assert desired[row("right_hip")] == pytest.approx(hip.get_angle(context) + 0.07 - 0.02)
+    assert desired[nu + row("right_hip")] == pytest.approx(hip.get_angular_rate(context) - 0.3)
+    left_hip = plant.GetJointByName("left_hip")
+    assert desired[row("left_hip")] == pytest.approx(left_hip.get_angle(context))
+    assert desired[nu + row("left_hip")] == pytest.approx(left_hip.get_angular_rate(context))
+    assert desired[row("right_knee")] == 0.0
+    assert desired[row("left_knee")] == (0.8 if t < 0.45 else 0.0)
+    for name in ("waist_pitch", "neck", "left_shoulder"):
+        assert desired[row(name)] == pytest.approx(plant.GetJointByName(name).get_angle(context))

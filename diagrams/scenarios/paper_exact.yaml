@@ -1,12 +1,19 @@
 # The paper's law and nothing else: tau = J_h^T Kp dpsi + tau_t5 + tau_w11
-# (eq. 30-33), Kp = diag[20, 290, 1100] (the paper's high gain). Every added
-# term is off (mode "paper" ignores the switches anyway). Straight knees, feet
-# together, at rest. See /work/notes/walking.md for what it does (it falls).
+# (eq. 30-33) with Kp = diag[20, 290, 1100] (the paper's high gain), A5 = 20,
+# A11 = 50, T = 1.85, 3 ms zero-order hold. Mode "paper" ignores every added
+# term's switch. Same desired-head rule and initial step stance as default.
 name: paper_exact
-description: "eq. 30-33 only, Kp = diag[20, 290, 1100], head target advancing at 2.15 km/h"
+description: "eq. 30-33 only, Kp = diag[20, 290, 1100]"
 controller:
   mode: paper
   kp: [20.0, 290.0, 1100.0]
-  desired_head_rule: advancing
-  desired_head_height_m: 1.46
-  desired_head_speed_mps: 0.597
+  hip_feedforward_amplitude_nm: 20.0
+  waist_feedforward_amplitude_nm: 50.0
+  feedforward_period_s: 1.85
+  hip_feedforward_positive: flexion
+  desired_head_rule: ahead_of_support_foot
+  desired_head_lead_m: 0.07
+  desired_head_height_m: 1.47
+initial:
+  stance_half_angle_rad: -0.2
+  forward_speed_mps: 0.6

@@ -1,0 +1,175 @@
+"""The walking diagram: wiring, a short closed-loop walk, and the vls-walk outputs."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from pydrake.systems.analysis import Simulator
+
+from diagrams.scenario import load_scenario
+from diagrams.walk_cli import (
+    PAPER_CYCLE_STEP, cycle_fraction, run_length, step_metrics, step_sequences)
+from diagrams.walking import build_walking_diagram
+
+
+@pytest.fixture(scope="module")
+def short_walk():
+    """The default scenario simulated for 1.2 s (its first step)."""
+    scenario = load_scenario("default")
+    diagram, handles = build_walking_diagram(scenario)
+    simulator = Simulator(diagram)
+    root = simulator.get_mutable_context()
+    handles.set_initial_state(root)
+    simulator.Initialize()
+    simulator.AdvanceTo(1.2)
+    logs = {name: logger.FindLog(root) for name, logger in handles.loggers.items()}
+    return scenario, diagram, handles, root, logs
+
+
+def test_diagram_is_named_and_wired(short_walk):
+    _, diagram, handles, _, _ = short_walk
+    assert diagram.get_name() == "vls_walking"
+    names = {system.get_name() for system in diagram.GetSystems()}
+    assert {"plant", "scene_graph", "pose_sensor", "gait_state", "vls_controller",
+            "state_logger", "gait_vector_logger", "actuation_logger",
+            "head_error_logger"} <= names
+    controller = handles.controller
+    assert [controller.get_input_port(i).get_name()
+            for i in range(controller.num_input_ports())] == ["X_HR", "gait_report", "state"]
+    connections = {
+        (out_sys.get_name(), out_sys.get_output_port(out_index).get_name(),
+         in_sys.get_name(), in_sys.get_input_port(in_index).get_name())
+        for (in_sys, in_index), (out_sys, out_index) in diagram.connection_map().items()}
+    assert ("pose_sensor", "X_HR", "vls_controller", "X_HR") in connections
+    assert ("gait_state", "gait_report", "vls_controller", "gait_report") in connections
+    assert ("vls_controller", "actuation", "plant", "actuation") in connections
+
+
+def test_sensor_in_the_loop_sees_the_plant_head(short_walk):
+    _, _, handles, root, _ = short_walk
+    plant = handles.plant
+    plant_context = plant.GetMyContextFromRoot(root)
+    X_WH = plant.EvalBodyPoseInWorld(plant_context, plant.GetBodyByName("head"))
+    X_WR = plant.EvalBodyPoseInWorld(plant_context, handles.target_body)
+    X_HR = handles.pose_sensor.GetOutputPort("X_HR").Eval(
+        handles.pose_sensor.GetMyContextFromRoot(root))
+    np.testing.assert_allclose(X_HR.GetAsMatrix4(),
+                               X_WH.inverse().multiply(X_WR).GetAsMatrix4(), atol=1e-12)
+
+
+def test_first_step_is_taken(short_walk):
+    """The closed loop lifts the rear foot, swings it and lands it ahead: one leg exchange."""
+    scenario, _, handles, root, logs = short_walk
+    plant = handles.plant
+    t = logs["gait_vector"].sample_times()
+    gait = logs["gait_vector"].data().T
+    state = logs["state"].data().T
+    assert gait[-1, 3] >= 1, "no leg exchange in 1.2 s"
+    k = int(np.flatnonzero(np.diff(gait[:, 3]) > 0)[0]) + 1
+    scratch = plant.CreateDefaultContext()
+    instance = handles.humanoid.model_instance
+
+    def foot_x(k_sample, side):
+        plant.SetPositionsAndVelocities(scratch, instance, state[k_sample])
+        return plant.EvalBodyPoseInWorld(scratch, plant.GetBodyByName(f"{side}_foot")).translation()
+
+    new_support = "left" if gait[k, 1] > 0.5 else "right"
+    old_support = "right" if new_support == "left" else "left"
+    assert new_support != scenario.gait.initial_support_side
+    # It started 0.3 m behind the support foot (scenario stance) and lands ahead of it.
+    stride = foot_x(k, new_support)[0] - foot_x(0, new_support)[0]
+    assert stride > 0.25, f"the swing foot moved only {stride:.3f} m"
+    assert foot_x(k, new_support)[0] > foot_x(k, old_support)[0]
+    # The swing foot was in the air during the swing (ankle above its standing 0.07 m).
+    heights = [foot_x(i, new_support)[2] for i in range(0, k, 10)]
+    assert max(heights) > 0.085
+    # The head stayed up.
+    plant.SetPositionsAndVelocities(scratch, instance, state[-1])
+    assert plant.EvalBodyPoseInWorld(scratch, plant.GetBodyByName("head")).translation()[2] > 1.2
+
+
+def test_feedforward_restarts_at_the_exchange(short_walk):
+    """tau_t5 = A5 cos(2 pi (t - t1)/T) with t1 the logged exchange time (eq. 32)."""
+    scenario, _, _, _, logs = short_walk
+    c = scenario.controller
+    t = logs["torque_terms"].sample_times()
+    terms = logs["torque_terms"].data().T
+    gait_t = logs["gait_vector"].sample_times()
+    gait = logs["gait_vector"].data().T
+    exchange = float(gait[np.flatnonzero(np.diff(gait[:, 3]) > 0)[0] + 1, 2])
+    assert 0.3 < exchange < 1.2
+    period = c.control_period_s
+    after = (t > exchange + 2 * period) & (t < 1.2)
+    before = (t > 0.05) & (t < exchange - 2 * period)
+    for mask, t1 in ((before, 0.0), (after, exchange)):
+        # ZOH: the torque at log time t was computed at the last 3 ms tick.
+        tick = np.floor(t[mask] / period + 1e-9) * period
+        expected = c.hip_feedforward_amplitude_nm * np.cos(2 * np.pi * (tick - t1) / c.feedforward_period_s)
+        np.testing.assert_allclose(terms[mask, 1], expected, atol=0.25)
+    # Right after the exchange the swing hip torque is back at its maximum.
+    assert terms[after, 1][0] > 19.5
+    assert gait_t[0] >= 0.0
+
+
+def test_analysis_helpers():
+    labels = ["VII", "VII", "I", "II", "IV", "VI", "VI'", "VII", "I", "II", "VI", "VI'", "VII", "I"]
+    count = [0, 1, 1, 1, 1, 1, 1, 2, 2, 2, 2, 2, 3, 3]
+    times = np.arange(len(labels)) * 0.1
+    assert run_length(labels[:3], times[:3]) == [["VII", 0.0, 0.1], ["I", 0.2, 0.2]]
+    sequences = step_sequences(labels, count)
+    assert sequences == [PAPER_CYCLE_STEP, ("VII", "I", "II", "VI", "VI'")]
+    assert cycle_fraction(sequences) == 0.5
+    assert cycle_fraction(sequences, skip=1) == 0.0
+    assert cycle_fraction(sequences, skip=5) is None
+    foot = {"left": np.linspace(0, 1.3, len(labels)), "right": np.zeros(len(labels))}
+    support_left = np.array([1.0 if c % 2 else 0.0 for c in count])
+    steps, lengths, speed, idx = step_metrics(times, count, support_left, foot,
+                                              np.linspace(0, 1.3, len(labels)))
+    assert steps == 3 and list(idx) == [1, 7, 12]
+    np.testing.assert_allclose(lengths, [0.0 - foot["left"][1], foot["left"][12] - 0.0])
+    assert speed == pytest.approx(0.1 / 0.1)
+
+
+def test_cli_writes_every_output(tmp_path):
+    out = tmp_path / "walk"
+    result = subprocess.run(
+        [sys.executable, "-m", "diagrams.walk_cli", "--scenario", "paper_exact",
+         "--duration", "0.3", "--out", str(out), "--quiet"],
+        capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    for key in ("fell", "fell_at_s", "duration_s", "steps", "mean_step_length_m", "mean_speed_kmh",
+                "state_sequence", "cycle_fraction", "wall_s", "realtime_factor"):
+        assert key in summary
+    assert summary["duration_s"] == pytest.approx(0.3)
+    assert summary["scenario"] == "paper_exact" and not summary["failed"]
+    for name in ("walk.npz", "neck_3d.png", "neck_views.png", "gait_timeline.png",
+                 "head_error_torques.png", "walk.html"):
+        assert (out / name).stat().st_size > 0, name
+    data = np.load(out / "walk.npz")
+    assert data["state"].shape[1] == 40 and data["actuation"].shape[1] == 17
+    assert data["net_actuation"].shape == data["actuation"].shape
+    assert "<html" in (out / "walk.html").read_text()[:2000].lower()
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".walk.")]
+
+
+def test_same_scenario_same_numbers():
+    """Deterministic: two builds of the noisy-sensor variant give the same trajectory."""
+    from diagrams.scenario import load_scenario_from_string
+
+    text = ("pose_sensor: {sample_period_s: 0.003, latency_s: 0.006, position_noise_std_m: 0.002,"
+            " angle_noise_std_rad: 0.002, drop_probability: 0.1, seed: 5}\n")
+    finals = []
+    for _ in range(2):
+        diagram, handles = build_walking_diagram(load_scenario_from_string(text))
+        simulator = Simulator(diagram)
+        root = simulator.get_mutable_context()
+        handles.set_initial_state(root)
+        simulator.AdvanceTo(0.3)
+        finals.append(handles.plant.GetPositionsAndVelocities(
+            handles.plant.GetMyContextFromRoot(root)).copy())
+    np.testing.assert_array_equal(finals[0], finals[1])
+    assert np.abs(finals[0] - handles.initial_state).max() > 1e-3  # it moved
