@@ -109,8 +109,9 @@ class GaitConfig:
 
     # Slip speed below which a foot sticks [m/s].
     slip_speed_epsilon_mps: float = 0.01
-    # Normal force above which a contact counts [N].
-    min_normal_force_n: float = 1.0
+    # Normal force above which a heel or toe contact counts [N] (the
+    # gait-state system's own default, under 1 % of the weight).
+    min_normal_force_n: float = 5.0
     # Support leg at t = 0 ("left" or "right").
     initial_support_side: str = "right"
     # Update period of the gait-state system [s]: the paper's 3 ms sampling
@@ -227,7 +228,7 @@ def validate_scenario(scenario: Scenario) -> Scenario:
              "must be 'left' or 'right'")
     _require(g.period_s > 0, "gait.period_s", "must be > 0")
     _require(g.slip_speed_epsilon_mps > 0, "gait.slip_speed_epsilon_mps", "must be > 0")
-    _require(g.min_normal_force_n >= 0, "gait.min_normal_force_n", "must be >= 0")
+    _require(g.min_normal_force_n > 0, "gait.min_normal_force_n", "must be > 0")
     _require(s.fall.check_period_s > 0, "fall.check_period_s", "must be > 0")
     _require(s.logging.log_period_s > 0, "logging.log_period_s", "must be > 0")
     _require(s.logging.meshcat_period_s > 0, "logging.meshcat_period_s", "must be > 0")
