@@ -24,7 +24,8 @@ from pydrake.common.yaml import yaml_dump_typed, yaml_load, yaml_load_typed
 
 from systems.drm_monitor import DrmMonitorConfig, monitor_params_from_config
 from systems.vls_controller import (
-    CONTROLLER_MODES, DESIRED_HEAD_RULES, HIP_FEEDFORWARD_DIRECTIONS, VlsControllerConfig)
+    CONTROLLER_MODES, DESIRED_HEAD_RULES, HIP_FEEDFORWARD_DIRECTIONS, SWING_KNEE_EXTEND_REFERENCES,
+    VlsControllerConfig)
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 
@@ -220,6 +221,12 @@ def validate_scenario(scenario: Scenario) -> Scenario:
              "must be in (0, 1]")
     _require(0 < c.sole_torque_fraction <= 1, "controller.sole_torque_fraction", "must be in (0, 1]")
     _require(c.exchange_min_advance_m >= 0, "controller.exchange_min_advance_m", "must be >= 0")
+    _require(c.swing_knee_extend_reference in SWING_KNEE_EXTEND_REFERENCES,
+             "controller.swing_knee_extend_reference",
+             f"unknown value '{c.swing_knee_extend_reference}', expected one of "
+             f"{SWING_KNEE_EXTEND_REFERENCES}")
+    _require(c.swing_ankle_kp >= 0, "controller.swing_ankle_kp", "must be >= 0")
+    _require(c.swing_ankle_max_nm >= 0, "controller.swing_ankle_max_nm", "must be >= 0")
     _require(c.trunk_kp >= 0, "controller.trunk_kp", "must be >= 0")
     _require(c.trunk_kd >= 0, "controller.trunk_kd", "must be >= 0")
     _require(len(c.camera_offset_m) == 3, "controller.camera_offset_m", "needs 3 numbers")

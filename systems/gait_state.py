@@ -148,7 +148,7 @@ between the humanoid and the ground is refused with an error.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Mapping, NamedTuple
 
 import numpy as np
@@ -524,28 +524,56 @@ def initial_report(params: GaitStateParams) -> GaitReport:
     )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class _Stored:
-    """The system's abstract state: memory and the last report."""
+    """The system's abstract state: memory and the last report.
+
+    Immutable by use: each update stores a new _Stored (set_value), nothing
+    mutates one (nor its report's evidence dict) after it is made. Drake
+    clones abstract state values (copy.deepcopy for Python objects) at every
+    unrestricted update; an immutable value needs no copy, so a copy is the
+    value itself.
+    """
 
     memory: GaitMemory
     report: GaitReport
+    vector: np.ndarray  # gait_vector(report), read-only
+
+    @staticmethod
+    def make(memory: GaitMemory, report: GaitReport) -> "_Stored":
+        vector = gait_vector(report)
+        vector.flags.writeable = False
+        return _Stored(memory=memory, report=report, vector=vector)
+
+    def __copy__(self):
+        return self
+
+    def __deepcopy__(self, memo):
+        return self
 
 
-@dataclass
 class _FootAccumulator:
-    heel_normal: float = 0.0
-    toe_normal: float = 0.0
-    tangential: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    weighted_slip: float = 0.0
+    """Running sums over one foot's contacts (plain floats: cheap to add to)."""
+
+    __slots__ = ("heel_normal", "toe_normal", "tangential_x", "tangential_y", "tangential_z",
+                 "weighted_slip")
+
+    def __init__(self):
+        self.heel_normal = 0.0
+        self.toe_normal = 0.0
+        self.tangential_x = 0.0
+        self.tangential_y = 0.0
+        self.tangential_z = 0.0
+        self.weighted_slip = 0.0
 
     def evidence(self, min_normal_force: float) -> FootEvidence:
         normal = self.heel_normal + self.toe_normal
+        tangential = np.array([self.tangential_x, self.tangential_y, self.tangential_z])
         return FootEvidence(
             heel_contact=self.heel_normal >= min_normal_force,
             toe_contact=self.toe_normal >= min_normal_force,
             normal_force=normal,
-            tangential_force=float(np.linalg.norm(self.tangential)),
+            tangential_force=float(np.linalg.norm(tangential)),
             slip_speed=self.weighted_slip / normal if normal > 0.0 else 0.0,
         )
 
@@ -602,7 +630,7 @@ class GaitStateSystem(LeafSystem):
         self._state_input = self.DeclareVectorInputPort(
             name="state", size=plant.num_multibody_states())
 
-        initial = _Stored(
+        initial = _Stored.make(
             memory=GaitMemory(support_side=self._params.initial_support_side),
             report=initial_report(self._params))
         self._stored_index = self.DeclareAbstractState(AbstractValue.Make(initial))
@@ -661,30 +689,38 @@ class GaitStateSystem(LeafSystem):
         feet = {side: _FootAccumulator() for side in SIDES}
         body_contacts = []
         min_force = self._params.min_normal_force
+        humanoid_bodies = self._humanoid_bodies
+        foot_body_side = self._foot_body_side
+        geometry_part = self._geometry_part
         for i in range(contact_results.num_point_pair_contacts()):
             info = contact_results.point_pair_contact_info(i)
             index_A, index_B = int(info.bodyA_index()), int(info.bodyB_index())
-            A_is_humanoid = index_A in self._humanoid_bodies
-            B_is_humanoid = index_B in self._humanoid_bodies
-            if A_is_humanoid == B_is_humanoid:
+            A_is_humanoid = index_A in humanoid_bodies
+            if A_is_humanoid == (index_B in humanoid_bodies):
                 continue  # self-contact, or no humanoid body involved
             pair = info.point_pair()
+            nhat_BA_W = pair.nhat_BA_W
+            f_Bc_W = info.contact_force()
+            # f_Bc_W . nhat_BA_W: the force on B along the normal; the foot's
+            # force is -f_Bc_W if the foot is A (negation is exact, so the
+            # foot's normal component is +-f_n bit for bit).
+            f_Bc_n = float(f_Bc_W @ nhat_BA_W)
+            normal_force = -f_Bc_n
             if A_is_humanoid:
-                body_index, geometry_id, sign = index_A, pair.id_A, -1.0
+                body_index, geometry_id = index_A, pair.id_A
+                f_x, f_y, f_z = (-f_Bc_W).tolist()
+                f_foot_n = -f_Bc_n
             else:
-                body_index, geometry_id, sign = index_B, pair.id_B, 1.0
-            nhat_BA_W = np.asarray(pair.nhat_BA_W, dtype=float)
-            f_Bc_W = np.asarray(info.contact_force(), dtype=float)
-            normal_force = -float(f_Bc_W @ nhat_BA_W)
-            f_foot_W = sign * f_Bc_W
-            tangential = f_foot_W - float(f_foot_W @ nhat_BA_W) * nhat_BA_W
-            side = self._foot_body_side.get(body_index)
+                body_index, geometry_id = index_B, pair.id_B
+                f_x, f_y, f_z = f_Bc_W.tolist()
+                f_foot_n = f_Bc_n
+            side = foot_body_side.get(body_index)
             if side is None:
                 if normal_force >= min_force:
                     body_contacts.append(self._plant.get_body(info.bodyA_index() if A_is_humanoid
                                                               else info.bodyB_index()).name())
                 continue
-            part = self._geometry_part.get(geometry_id, (side, None))[1]
+            part = geometry_part.get(geometry_id, (side, None))[1]
             if part is None:
                 part = self._nearest_part(side, np.asarray(info.contact_point(), dtype=float))
             accumulator = feet[side]
@@ -692,7 +728,11 @@ class GaitStateSystem(LeafSystem):
                 accumulator.heel_normal += normal_force
             else:
                 accumulator.toe_normal += normal_force
-            accumulator.tangential += tangential
+            # The tangential part f_foot - (f_foot . n) n, component by component.
+            n_x, n_y, n_z = nhat_BA_W.tolist()
+            accumulator.tangential_x += f_x - f_foot_n * n_x
+            accumulator.tangential_y += f_y - f_foot_n * n_y
+            accumulator.tangential_z += f_z - f_foot_n * n_z
             accumulator.weighted_slip += max(normal_force, 0.0) * float(info.slip_speed())
         evidence = {side: feet[side].evidence(min_force) for side in SIDES}
         reasons = []
@@ -718,11 +758,10 @@ class GaitStateSystem(LeafSystem):
         evidence, fallen_reason = self.evidence_from_contact(contact_results, plant_state)
         report, memory = classify(
             evidence, stored.memory, self._params, time=context.get_time(), fallen_reason=fallen_reason)
-        state.get_mutable_abstract_state(self._stored_index).set_value(_Stored(memory=memory, report=report))
+        state.get_mutable_abstract_state(self._stored_index).set_value(_Stored.make(memory, report))
 
     def _calc_gait_report(self, context, output):
         output.set_value(context.get_abstract_state(self._stored_index).get_value().report)
 
     def _calc_gait_vector(self, context, output):
-        report = context.get_abstract_state(self._stored_index).get_value().report
-        output.SetFromVector(gait_vector(report))
+        output.SetFromVector(context.get_abstract_state(self._stored_index).get_value().vector)

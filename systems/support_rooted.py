@@ -32,11 +32,19 @@ included (the paper's D q' term: the joints' Table 1 damping, in the
 plant). Joint torques map one to one: the chain force of joint k is the
 actuator torque of joint k, and the toe pivot's chain force from the
 actuators is identically zero (tau_1 = 0).
+
+Cost: Calc evaluates only what every caller needs (the support toe's
+Jacobian, T, q and v of the chain); M, gravity and bias are evaluated on
+first access and cached on the chain, so a caller that needs only
+Jacobians and gravity (the VLS controller) or only T (the DRM monitor)
+does not pay for the mass matrix and the bias term. The chain evaluates
+them, and its Jacobians, in the SupportRootedDynamics object's scratch
+context, which it restores to its own configuration if another Calc has
+moved it since (no per-call context clone): a chain stays valid, with the
+same numbers, after later Calc calls.
 """
 
 from __future__ import annotations
-
-from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -53,9 +61,18 @@ from models.humanoid import (
 TOE_PIVOT_COORDINATE = "toe_pivot"
 # Rows of a spatial velocity [w; v] (Drake's order) by name.
 _ROW_INDEX = {"roll": 0, "pitch": 1, "yaw": 2, "x": 3, "y": 4, "z": 5}
+# Rows pitch, x, z of the support toe's spatial velocity (the constraints).
+_CONSTRAINT_ROWS = [1, 3, 5]
 
 
-@dataclass
+def _row_index(rows) -> list[int]:
+    try:
+        return [_ROW_INDEX[r] for r in rows]
+    except KeyError as e:
+        raise ValueError(f"unknown Jacobian row {e.args[0]!r}; choose from "
+                         f"{tuple(_ROW_INDEX)}") from None
+
+
 class SupportRootedChain:
     """The support-rooted chain at one configuration.
 
@@ -70,20 +87,85 @@ class SupportRootedChain:
     gravity: (nc,) generalized gravity force T^T tau_g [N m] (right-hand
         side: M v' + bias = gravity + tau).
     bias: (nc,) T^T (C v + M T' v_c) [N m].
-    """
-    support_side: str
-    toe_pivot: bool
-    coordinate_names: tuple[str, ...]
-    q: np.ndarray
-    v: np.ndarray
-    T: np.ndarray
-    M: np.ndarray
-    gravity: np.ndarray
-    bias: np.ndarray
-    _plant: MultibodyPlant = field(repr=False)
-    _context: object = field(repr=False)
-    _actuator_columns: np.ndarray = field(repr=False)
 
+    M, gravity and bias are evaluated on first access (then cached); the
+    chain is made by SupportRootedDynamics.Calc, not by callers.
+    """
+
+    def __init__(self, *, support_side: str, toe_pivot: bool,
+                 coordinate_names: tuple[str, ...], q: np.ndarray,
+                 v: np.ndarray, T: np.ndarray, dynamics: SupportRootedDynamics,
+                 q_plant: np.ndarray, A_b_inv: np.ndarray,
+                 actuator_columns: np.ndarray):
+        self.support_side = support_side
+        self.toe_pivot = toe_pivot
+        self.coordinate_names = coordinate_names
+        self.q = q
+        self.v = v
+        self.T = T
+        self._dynamics = dynamics
+        self._q_plant = q_plant
+        self._v_plant = None          # T @ v, the constraint-consistent v
+        self._A_b_inv = A_b_inv
+        self._actuator_columns = actuator_columns
+        self._M_full = None
+        self._M = None
+        self._gravity = None
+        self._bias = None
+
+    def __repr__(self) -> str:
+        return (f"SupportRootedChain(support_side={self.support_side!r}, "
+                f"toe_pivot={self.toe_pivot!r}, "
+                f"coordinate_names={self.coordinate_names!r}, q={self.q!r}, "
+                f"v={self.v!r})")
+
+    # ------------------------------------------------------- lazy dynamics
+    def _mass_matrix_full(self) -> np.ndarray:
+        if self._M_full is None:
+            context = self._dynamics._context_at(self, velocities=False)
+            self._M_full = self._dynamics._plant.CalcMassMatrix(context)
+        return self._M_full
+
+    @property
+    def M(self) -> np.ndarray:
+        """(nc, nc) = T^T M T [kg m^2]."""
+        if self._M is None:
+            T = self.T
+            M = T.T @ self._mass_matrix_full() @ T
+            self._M = 0.5 * (M + M.T)
+        return self._M
+
+    @property
+    def gravity(self) -> np.ndarray:
+        """(nc,) generalized gravity force T^T tau_g [N m]."""
+        if self._gravity is None:
+            context = self._dynamics._context_at(self, velocities=False)
+            tau_g = self._dynamics._plant.CalcGravityGeneralizedForces(context)
+            self._gravity = self.T.T @ tau_g
+        return self._gravity
+
+    @property
+    def bias(self) -> np.ndarray:
+        """(nc,) T^T (C v + M T' v_c) [N m], at the constraint-consistent v."""
+        if self._bias is None:
+            dynamics = self._dynamics
+            plant = dynamics._plant
+            M_full = self._mass_matrix_full()
+            context = dynamics._context_at(self, velocities=True)
+            Cv = plant.CalcBiasTerm(context)
+            world = plant.world_frame()
+            Jdot_v = plant.CalcBiasSpatialAcceleration(
+                context, JacobianWrtVariable.kV,
+                dynamics._feet[self.support_side], dynamics._p_FootToe, world,
+                world).get_coeffs()[_CONSTRAINT_ROWS]
+            Tdot_v = np.zeros(plant.num_velocities())
+            # The pitch row's bias is zero (a sum of rates about one fixed
+            # axis); keeping it costs nothing and covers round-off.
+            Tdot_v[dynamics._base_v] = -self._A_b_inv @ Jdot_v
+            self._bias = self.T.T @ (Cv + M_full @ Tdot_v)
+        return self._bias
+
+    # ------------------------------------------------------------- methods
     def jacobian(self, frame: Frame, p_FoFp=(0.0, 0.0, 0.0),
                  rows=("pitch", "x", "z")) -> np.ndarray:
         """J_c = J T: (len(rows), nc), point Fp of `frame`, world frame.
@@ -92,15 +174,14 @@ class SupportRootedChain:
         velocity components (about world x, y, z) and the point's
         translational velocity components.
         """
-        try:
-            index = [_ROW_INDEX[r] for r in rows]
-        except KeyError as e:
-            raise ValueError(f"unknown Jacobian row {e.args[0]!r}; choose from "
-                             f"{tuple(_ROW_INDEX)}") from None
-        J = self._plant.CalcJacobianSpatialVelocity(
-            self._context, JacobianWrtVariable.kV, frame,
-            np.asarray(p_FoFp, dtype=float).reshape(3, 1),
-            self._plant.world_frame(), self._plant.world_frame())
+        index = _row_index(rows)
+        dynamics = self._dynamics
+        plant = dynamics._plant
+        world = plant.world_frame()
+        J = plant.CalcJacobianSpatialVelocity(
+            dynamics._context_at(self, velocities=False),
+            JacobianWrtVariable.kV, frame,
+            np.asarray(p_FoFp, dtype=float).reshape(3, 1), world, world)
         return J[index, :] @ self.T
 
     def actuation_from_chain(self, tau_chain) -> np.ndarray:
@@ -116,9 +197,7 @@ class SupportRootedChain:
                              f"({len(self.coordinate_names)},), got "
                              f"{tau_chain.shape}")
         joints = tau_chain[1:] if self.toe_pivot else tau_chain
-        u = np.zeros(len(self._actuator_columns))
-        u[:] = joints[self._actuator_columns]
-        return u
+        return joints[self._actuator_columns]
 
 
 class SupportRootedDynamics:
@@ -126,6 +205,10 @@ class SupportRootedDynamics:
 
     plant: a finalized MultibodyPlant holding `humanoid` added with
         weld_foot=None (the planar base chain).
+
+    Owns one scratch context; the chains it returns evaluate in it (see the
+    module doc), so one SupportRootedDynamics object is not to be shared
+    between threads.
     """
 
     def __init__(self, plant: MultibodyPlant, humanoid: HumanoidModel):
@@ -141,21 +224,51 @@ class SupportRootedDynamics:
             plant.GetJointByName(name, instance).velocity_start()
             for name in BASE_JOINT_NAMES])
         self._scratch = plant.CreateDefaultContext()
+        # The chains whose q (and whose consistent v) the scratch holds.
+        self._positions_of = None
+        self._velocities_of = None
         self._feet = {side: plant.GetBodyByName(f"{side}_foot", instance)
                       .body_frame() for side in SIDES}
-        # Per support side: paper-ordered joint names and velocity indices,
-        # and for each humanoid actuator its column among the 17 joints.
+        self._p_FootToe = np.array(humanoid.p_FootToe, dtype=float).reshape(3, 1)
+        self._world = plant.world_frame()
+        self._nq = plant.num_positions()
+        nv = plant.num_velocities()
+        # Per support side and toe_pivot: paper-ordered joint names, their
+        # velocity and position indices, for each humanoid actuator its
+        # column among the 17 joints, and the constant part of T.
         actuators = [plant.get_joint_actuator(i)
                      for i in plant.GetJointActuatorIndices(instance)]
         self._layout = {}
         for side in SIDES:
             names = tuple(paper_joint_names(side)[k] for k in range(2, 19))
-            v_index = np.array([
-                plant.GetJointByName(n, instance).velocity_start()
-                for n in names])
+            joints = [plant.GetJointByName(n, instance) for n in names]
+            v_index = np.array([j.velocity_start() for j in joints])
+            q_index = np.array([j.position_start() for j in joints])
             column = {n: k for k, n in enumerate(names)}
             act_cols = np.array([column[a.joint().name()] for a in actuators])
-            self._layout[side] = (names, v_index, act_cols)
+            for toe_pivot in (False, True):
+                offset = 1 if toe_pivot else 0
+                nc = 17 + offset
+                T0 = np.zeros((nv, nc))
+                T0[v_index, offset + np.arange(17)] = 1.0
+                coordinate_names = (
+                    (TOE_PIVOT_COORDINATE,) if toe_pivot else ()) + names
+                self._layout[side, toe_pivot] = (
+                    coordinate_names, v_index, q_index, act_cols, T0,
+                    np.ix_(self._base_v, offset + np.arange(17)))
+
+    def _context_at(self, chain: SupportRootedChain, *, velocities: bool):
+        """The scratch context at the chain's q (and consistent v if asked)."""
+        context = self._scratch
+        if self._positions_of is not chain:
+            self._plant.SetPositions(context, chain._q_plant)
+            self._positions_of = chain
+        if velocities and self._velocities_of is not chain:
+            if chain._v_plant is None:
+                chain._v_plant = chain.T @ chain.v
+            self._plant.SetVelocities(context, chain._v_plant)
+            self._velocities_of = chain
+        return context
 
     def Calc(self, plant_context, support_side: str,
              toe_pivot: bool) -> SupportRootedChain:
@@ -164,62 +277,47 @@ class SupportRootedDynamics:
 
         The base velocity is replaced by the constraint-consistent one
         before evaluating C v and J' v, so the context need not satisfy the
-        constraints exactly.
+        constraints exactly. plant_context is only read.
         """
         if support_side not in SIDES:
             raise ValueError(f"support_side must be one of {SIDES}, got "
                              f"{support_side!r}")
+        toe_pivot = bool(toe_pivot)
         plant = self._plant
-        names, v_index, act_cols = self._layout[support_side]
+        (coordinate_names, v_index, q_index, act_cols, T0,
+         base_block) = self._layout[support_side, toe_pivot]
         foot = self._feet[support_side]
-        p_FootToe = self._humanoid.p_FootToe.reshape(3, 1)
-        world = plant.world_frame()
+        world = self._world
         context = self._scratch
-        q_full = plant.GetPositions(plant_context)
-        v_full = plant.GetVelocities(plant_context)
+        x_full = plant.GetPositionsAndVelocities(plant_context)
+        q_full = x_full[:self._nq]
+        v_full = x_full[self._nq:]
         plant.SetPositions(context, q_full)
-        nv = plant.num_velocities()
 
         J_toe = plant.CalcJacobianSpatialVelocity(
-            context, JacobianWrtVariable.kV, foot, p_FootToe, world, world)
-        A = J_toe[[1, 3, 5], :]           # pitch, x, z
+            context, JacobianWrtVariable.kV, foot, self._p_FootToe, world,
+            world)
+        A = J_toe[_CONSTRAINT_ROWS, :]           # pitch, x, z
         A_b_inv = np.linalg.inv(A[:, self._base_v])
         A_j = A[:, v_index]
-        nc = 17 + (1 if toe_pivot else 0)
-        offset = 1 if toe_pivot else 0
-        T = np.zeros((nv, nc))
-        T[v_index, offset + np.arange(17)] = 1.0
-        T[np.ix_(self._base_v, offset + np.arange(17))] = -A_b_inv @ A_j
+        T = T0.copy()
+        T[base_block] = -A_b_inv @ A_j
         if toe_pivot:
             T[self._base_v, 0] = A_b_inv[:, 0]
 
-        R_WF = plant.CalcRelativeTransform(context, world, foot).rotation()
-        R = R_WF.matrix()
-        q_chain = q_full[[plant.GetJointByName(
-            n, self._humanoid.model_instance).position_start() for n in names]]
+        q_chain = q_full[q_index]
         v_chain = v_full[v_index]
         if toe_pivot:
+            R = plant.CalcRelativeTransform(
+                context, world, foot).rotation().matrix()
             q_chain = np.concatenate([[np.arctan2(R[0, 2], R[0, 0])], q_chain])
             v_chain = np.concatenate([[A[0] @ v_full], v_chain])
-        v_consistent = T @ v_chain
-        plant.SetVelocities(context, v_consistent)
-
-        M_full = plant.CalcMassMatrix(context)
-        Cv = plant.CalcBiasTerm(context)
-        tau_g = plant.CalcGravityGeneralizedForces(context)
-        Jdot_v = plant.CalcBiasSpatialAcceleration(
-            context, JacobianWrtVariable.kV, foot, p_FootToe, world,
-            world).get_coeffs()[[1, 3, 5]]
-        Tdot_v = np.zeros(nv)
-        # The pitch row's bias is zero (a sum of rates about one fixed
-        # axis); keeping it costs nothing and covers round-off.
-        Tdot_v[self._base_v] = -A_b_inv @ Jdot_v
-        M = T.T @ M_full @ T
-        coordinate_names = ((TOE_PIVOT_COORDINATE,) if toe_pivot else ()) + names
-        return SupportRootedChain(
-            support_side=support_side, toe_pivot=bool(toe_pivot),
+        chain = SupportRootedChain(
+            support_side=support_side, toe_pivot=toe_pivot,
             coordinate_names=coordinate_names, q=q_chain, v=v_chain, T=T,
-            M=0.5 * (M + M.T), gravity=T.T @ tau_g,
-            bias=T.T @ (Cv + M_full @ Tdot_v),
-            _plant=plant, _context=context.Clone(),
-            _actuator_columns=act_cols)
+            dynamics=self, q_plant=q_full, A_b_inv=A_b_inv,
+            actuator_columns=act_cols)
+        # The scratch now holds this chain's q; its velocities are stale.
+        self._positions_of = chain
+        self._velocities_of = None
+        return chain

@@ -72,6 +72,7 @@ PAPER_PATTERN = ("pitch", "x", "z")
 DESIRED_HEAD_RULES = ("fixed", "advancing", "ahead_of_support_foot", "advancing_from_support_foot")
 CONTROLLER_MODES = ("paper", "augmented")
 HIP_FEEDFORWARD_DIRECTIONS = ("flexion", "extension")
+SWING_KNEE_EXTEND_REFERENCES = ("support_foot", "pelvis")
 
 
 @dataclass
@@ -177,10 +178,57 @@ class VlsControllerConfig:
     # is 0, extending the leg for landing (False: its own sampled state, and
     # it lands bent).
     swing_knee_extend: bool = True
+    # With swing_knee_pd: end the flexion (and extend, with swing_knee_extend)
+    # as soon as the swing foot origin is swing_knee_extend_ahead_m ahead of
+    # the support foot origin (mid-swing, as a human knee starts extending
+    # when the swing foot passes the stance foot), even before
+    # swing_knee_duration_s. Reason: with a time-only rule, a step shorter
+    # than the flexion time lands on a bent knee, which then buckles under
+    # the body's weight (measured).
+    swing_knee_extend_at_mid_swing: bool = False
+    # Forward distance of the swing foot origin past the reference point
+    # at which swing_knee_extend_at_mid_swing ends the flexion [m].
+    swing_knee_extend_ahead_m: float = 0.0
+    # Reference point of swing_knee_extend_at_mid_swing: "support_foot" (the
+    # support foot origin) or "pelvis" (the waist origin: the swing foot must
+    # get that far ahead of the body before the leg extends, so a body that
+    # runs ahead of its feet takes a longer step, the foot-placement rule of
+    # legged locomotion).
+    swing_knee_extend_reference: str = "support_foot"
+    # With swing_knee_pd: while the swing foot carries at least
+    # swing_knee_unload_fraction of the weight, its knee's target is 0
+    # (extend and take the load) instead of its own sampled state (passive).
+    # Reason: when the body falls forward over the support toe faster than
+    # the leg swings, the swing foot touches down with its knee still flexed;
+    # a passive knee then buckles under the weight and the robot falls
+    # (measured).
+    swing_knee_extend_when_loaded: bool = False
     # With swing_knee_pd: hold the support knee at 0 (straight, against its
     # limit) instead of leaving it free. The issue's lead: the paper's robot
     # probably walks upright on nearly straight knees.
     support_knee_straight: bool = True
+    # Switch (augmented mode only): while the swing foot touches nothing
+    # (no heel, no toe contact), a stiffness on the swing ankle, computed in
+    # this system, turns the sole toward a world pitch of
+    # -swing_foot_toe_up_rad (level, or toe slightly up):
+    # tau = swing_ankle_kp (pitch_desired - pitch_foot), clipped to
+    # +-swing_ankle_max_nm. Reason: the swing ankle is not on the chain from
+    # the support foot to the head, so the law gives it no torque, and
+    # Table 1's ankle damping (10 N m s/rad on a 1.1 kg foot) freezes it at
+    # its lift-off angle: the foot then pitches with the swing knee, its toe
+    # scuffs at mid-swing and it lands on whichever edge comes first
+    # (measured). Once the foot touches, the term is off and the ground turns
+    # the foot flat (Table 2's IV -> VI). Stable at 3 ms although written
+    # here: the ankle's viscous damping dominates the foot's inertia
+    # (d / I ~ 2000 1/s), so the loop is first order, stable while
+    # kp * T / d < 2 (kp < 6600 N m/rad).
+    swing_ankle_level: bool = False
+    # Desired toe-up angle of the swing sole [rad] (0 = level).
+    swing_foot_toe_up_rad: float = 0.0
+    # Stiffness of swing_ankle_level [N·m/rad].
+    swing_ankle_kp: float = 300.0
+    # Torque limit of swing_ankle_level [N·m].
+    swing_ankle_max_nm: float = 20.0
     # Knee PD stiffness of swing_knee_pd [N·m/rad].
     knee_pd_kp: float = 150.0
     # Knee PD damping of swing_knee_pd [N·m·s/rad].
@@ -491,6 +539,16 @@ class VlsController(LeafSystem):
             f = c.sole_torque_fraction * self._weight
             u[row] = float(np.clip(u[row], -f * self._heel_distance, f * self._toe_distance))
 
+        if c.uses("swing_ankle_level"):
+            evidence = report.evidence.get(swing) if report.evidence else None
+            if evidence is None or not evidence.in_contact:
+                R = self._plant.EvalBodyPoseInWorld(
+                    self._plant_context, self._foot_bodies[swing]).rotation().matrix()
+                foot_pitch = float(np.arctan2(R[0, 2], R[0, 0]))
+                tau = c.swing_ankle_kp * (-c.swing_foot_toe_up_rad - foot_pitch)
+                u[self._actuator_row[f"{swing}_ankle"]] += float(
+                    np.clip(tau, -c.swing_ankle_max_nm, c.swing_ankle_max_nm))
+
         if self._pd_state is not None:
             q0 = np.array(discrete_state.get_vector(self._q0_state).get_value())
             discrete_state.get_mutable_vector(self._pd_state).SetFromVector(
@@ -533,11 +591,21 @@ class VlsController(LeafSystem):
             swing = "left" if support_side == "right" else "right"
             load = swing_load if swing_load is not None else 0.0
             row = self._actuator_row[f"{swing}_knee"]
-            if (t - t1 < c.swing_knee_duration_s
-                    and load < c.swing_knee_unload_fraction * self._weight):
+            flexing = t - t1 < c.swing_knee_duration_s
+            if flexing and c.swing_knee_extend_at_mid_swing:
+                if c.swing_knee_extend_reference == "pelvis":
+                    reference = float(self._plant.EvalBodyPoseInWorld(
+                        self._plant_context, self._waist_body).translation()[0])
+                else:
+                    reference = self._foot_x(support_side)
+                ahead = self._foot_x(swing) - reference
+                flexing = ahead < c.swing_knee_extend_ahead_m
+            if flexing and load < c.swing_knee_unload_fraction * self._weight:
                 desired[row] = c.swing_knee_flexion_rad
                 desired[nu + row] = 0.0
-            elif c.swing_knee_extend and t - t1 >= c.swing_knee_duration_s:
+            elif (c.swing_knee_extend and not flexing) or (
+                    c.swing_knee_extend_when_loaded
+                    and load >= c.swing_knee_unload_fraction * self._weight):
                 desired[row] = 0.0
                 desired[nu + row] = 0.0
         if c.uses("trunk_upright"):
@@ -566,5 +634,5 @@ class VlsController(LeafSystem):
 
 __all__ = [
     "VlsController", "VlsControllerConfig", "sagittal_pose_error", "feedforward_torques",
-    "rotation_vector", "PAPER_PATTERN", "HIP_FEEDFORWARD_DIRECTIONS", "DESIRED_HEAD_RULES", "CONTROLLER_MODES",
+    "rotation_vector", "PAPER_PATTERN", "HIP_FEEDFORWARD_DIRECTIONS", "SWING_KNEE_EXTEND_REFERENCES", "DESIRED_HEAD_RULES", "CONTROLLER_MODES",
 ]

@@ -68,6 +68,8 @@ def test_every_field_is_commented():
     ("pose_sensor: {latency_s: 0.01}", "pose_sensor.latency_s"),
     ("pose_sensor: {sample_period_s: 0.01, latency_s: 0.015}", "pose_sensor.latency_s"),
     ("plant_time_step_s: -0.001", "plant_time_step_s"),
+    ("controller: {swing_knee_extend_reference: hips}", "controller.swing_knee_extend_reference"),
+    ("controller: {swing_ankle_kp: -1.0}", "controller.swing_ankle_kp"),
 ])
 def test_bad_scenarios_name_the_key(text, key):
     with pytest.raises(ScenarioError) as info:

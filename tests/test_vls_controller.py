@@ -234,3 +234,81 @@ def test_drake_pd_desired_state(free_model, t):
     assert desired[row("left_knee")] == (0.8 if t < 0.45 else 0.0)
     for name in ("waist_pitch", "neck", "left_shoulder"):
         assert desired[row(name)] == pytest.approx(plant.GetJointByName(name).get_angle(context))
+
+
+def _swing_foot_pitch(plant, context, side):
+    R = plant.EvalBodyPoseInWorld(context, plant.GetBodyByName(f"{side}_foot")).rotation().matrix()
+    return float(np.arctan2(R[0, 2], R[0, 0]))
+
+
+@pytest.mark.parametrize("in_contact", [False, True])
+def test_swing_ankle_level_torque(free_model, in_contact):
+    """swing_ankle_level: kp (-toe_up - foot pitch) on the swing ankle only, off once the foot touches."""
+    from systems.gait_state import FootEvidence
+
+    plant, humanoid, support_rooted = free_model
+    context = _posture(plant, humanoid)
+    ankle = plant.GetJointByName("left_ankle")
+    ankle.set_angle(context, ankle.get_angle(context) + 0.3)  # swing sole pitched toe-down
+    X_HR = plant.EvalBodyPoseInWorld(context, plant.GetBodyByName("head")).inverse().multiply(X_WR)
+    report = _report("right")
+    if in_contact:
+        report = dataclasses.replace(report, evidence={
+            "left": FootEvidence(heel_contact=True, normal_force=30.0),
+            "right": FootEvidence(heel_contact=True, toe_contact=True, normal_force=600.0)})
+    common = dict(mode="augmented", swing_foot_toe_up_rad=0.05, swing_ankle_kp=300.0,
+                  swing_ankle_max_nm=1000.0)
+    on = VlsControllerConfig(swing_ankle_level=True, **common)
+    off = VlsControllerConfig(swing_ankle_level=False, **common)
+    u = {}
+    for name, config in (("on", on), ("off", off)):
+        controller, c = _controller(plant, humanoid, support_rooted, config, report,
+                                    context, X_HR, 0.2)
+        u[name] = np.array(controller.GetOutputPort("actuation").Eval(c))
+    row = plant.GetJointActuatorByName("left_ankle").input_start()
+    expected = 0.0 if in_contact else 300.0 * (-0.05 - _swing_foot_pitch(plant, context, "left"))
+    assert abs(_swing_foot_pitch(plant, context, "left")) > 0.1  # a real correction is asked for
+    assert u["on"][row] - u["off"][row] == pytest.approx(expected, abs=1e-9)
+    others = np.delete(u["on"] - u["off"], row)
+    assert np.allclose(others, 0.0, atol=1e-9)
+    # The torque limit clips.
+    clipped = dataclasses.replace(on, swing_ankle_max_nm=5.0)
+    controller, c = _controller(plant, humanoid, support_rooted, clipped, report, context, X_HR, 0.2)
+    u_clipped = np.array(controller.GetOutputPort("actuation").Eval(c))
+    assert u_clipped[row] - u["off"][row] == pytest.approx(np.clip(expected, -5.0, 5.0), abs=1e-9)
+
+
+@pytest.mark.parametrize("ahead,load,expected", [
+    # feet side by side (swing foot 0 m ahead of the support foot), unloaded
+    (0.01, 0.0, 0.8),    # not yet 1 cm ahead: still flexing
+    (-0.01, 0.0, 0.0),   # past the mid-swing point: extend
+    (0.01, 400.0, 0.0),  # loaded (>= 25 % of the weight): extend and take the load
+])
+def test_swing_knee_mid_swing_and_loaded_extension(free_model, ahead, load, expected):
+    from systems.gait_state import FootEvidence
+
+    plant, humanoid, support_rooted = free_model
+    context = _posture(plant, humanoid)
+    X_HR = plant.EvalBodyPoseInWorld(context, plant.GetBodyByName("head")).inverse().multiply(X_WR)
+    foot_x = {side: plant.EvalBodyPoseInWorld(context, plant.GetBodyByName(f"{side}_foot"))
+              .translation()[0] for side in ("left", "right")}
+    assert foot_x["left"] == pytest.approx(foot_x["right"], abs=1e-9)
+    report = dataclasses.replace(_report("right"), evidence={
+        "left": FootEvidence(heel_contact=load > 0, normal_force=load),
+        "right": FootEvidence(heel_contact=True, toe_contact=True, normal_force=600.0)})
+    config = VlsControllerConfig(mode="augmented", swing_knee_pd=True, swing_knee_flexion_rad=0.8,
+                                 swing_knee_duration_s=0.45, swing_knee_extend_at_mid_swing=True,
+                                 swing_knee_extend_ahead_m=ahead,
+                                 swing_knee_extend_when_loaded=True)
+    controller, c = _controller(plant, humanoid, support_rooted, config, report, context, X_HR, 0.1)
+    desired = controller.GetOutputPort("pd_desired_state").Eval(c)
+    assert desired[plant.GetJointActuatorByName("left_knee").input_start()] == expected
+    # Without the new switches the same inputs give D's time-only rule: flexed
+    # while unloaded, the knee's own sampled state while loaded.
+    plain = dataclasses.replace(config, swing_knee_extend_at_mid_swing=False,
+                                swing_knee_extend_when_loaded=False)
+    controller, c = _controller(plant, humanoid, support_rooted, plain, report, context, X_HR, 0.1)
+    desired = controller.GetOutputPort("pd_desired_state").Eval(c)
+    knee = plant.GetJointByName("left_knee")
+    assert desired[plant.GetJointActuatorByName("left_knee").input_start()] == pytest.approx(
+        0.8 if load == 0.0 else knee.get_angle(context))
