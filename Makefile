@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: walk test fourlink model gains diagram bench clean
+.PHONY: walk test fourlink model gains diagram bench figures clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -35,6 +35,15 @@ diagram: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_drm.py
 	$(BIN)/python benchmarks/bench_walk.py
+
+# The README's gallery: run every program and copy its figures to docs/figures.
+figures: walk fourlink model gains diagram
+	mkdir -p docs/figures/fourlink docs/figures/model docs/figures/walk docs/figures/gains docs/figures/diagram
+	cp out/fourlink/*.png docs/figures/fourlink/
+	cp out/model/*.png docs/figures/model/
+	cp out/walk/*.png docs/figures/walk/
+	cp out/gains/*.png docs/figures/gains/
+	-cp out/diagram/diagram.svg docs/figures/diagram/
 
 clean:
 	rm -rf out

@@ -592,7 +592,8 @@ class GaitStateSystem(LeafSystem):
         evidence in N and m/s).
       gait_vector: [state_code (STATE_CODES), support_is_left (0/1), t1 [s],
         exchange_count, toe_pivot (0/1)].
-    State: one abstract state (memory + last report), updated by a periodic
+    State: one abstract state (memory + last report + its gait vector; an
+    immutable value replaced at each update, never copied), updated by a periodic
     unrestricted update every ``params.period`` seconds at
     ``t = k * period + time_step / 2`` (k >= 1; time_step = the plant's), and by
     forced unrestricted updates. With a period that is a multiple of the

@@ -189,7 +189,8 @@ class SupportRootedChain:
 
         The result is in the order of the humanoid's actuation input port
         (plant.GetJointActuatorIndices(model_instance)). With toe_pivot the
-        first (q1) entry is dropped: the toe carries no torque.
+        first (q1) entry is dropped: the toe carries no torque. The result is
+        a new array (the caller may modify it).
         """
         tau_chain = np.asarray(tau_chain, dtype=float)
         if tau_chain.shape != (len(self.coordinate_names),):
