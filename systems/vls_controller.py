@@ -45,7 +45,11 @@ in the field comments of :class:`VlsControllerConfig` and the README):
 - ``trunk_upright``: Drake's implicit PD on the support hip keeps the pelvis
   upright (desired hip state computed here each update);
 - ``swing_knee_pd``: Drake's implicit knee PD: swing knee flexed after t1,
-  then extended for landing; support knee straight (optional);
+  then extended for landing; support knee straight (optional); options: end
+  the flexion at mid-swing (``swing_knee_extend_at_mid_swing``) and extend a
+  swing knee whose foot takes weight (``swing_knee_extend_when_loaded``);
+- ``swing_ankle_level``: while the swing foot touches nothing, a stiffness
+  on its ankle keeps the sole level (or toe slightly up);
 - ``ankle_within_sole``: the support ankle torque is clipped to what the
   sole can react (centre of pressure between heel and toe);
 - ``exchange_filter``: support toggles that are not a step forward are

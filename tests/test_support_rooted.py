@@ -172,3 +172,35 @@ def test_rejects_rooted_model():
     plant, model = _plant(weld_foot="left")
     with pytest.raises(ValueError, match="free humanoid"):
         SupportRootedDynamics(plant, model)
+
+
+def test_chain_stays_valid_after_another_calc(free):
+    """Chains evaluate lazily in one scratch context owned by the dynamics
+    object (the controller and the DRM monitor share it): a chain computed
+    first and read after a second Calc at another state must still give the
+    first state's numbers."""
+    plant, model, dynamics = free
+    rng = np.random.default_rng(RNG_SEED + 1)
+    context_a, context_b = plant.CreateDefaultContext(), plant.CreateDefaultContext()
+    angles_a, rates_a = _random_joint_state(rng, plant, model)
+    angles_b, rates_b = _random_joint_state(rng, plant, model)
+    _set_free(plant, model, context_a, "right", angles_a, rates_a, 0.2, 0.5)
+    _set_free(plant, model, context_b, "left", angles_b, rates_b, -0.1, -1.0)
+    head = plant.GetBodyByName("head").body_frame()
+    fresh = {}
+    for pivot in (False, True):
+        chain = dynamics.Calc(context_a, "right", pivot)
+        fresh[pivot] = (chain.M.copy(), chain.bias.copy(), chain.gravity.copy(),
+                        chain.jacobian(head, np.zeros(3)).copy())
+    early = {pivot: dynamics.Calc(context_a, "right", pivot) for pivot in (False, True)}
+    other = dynamics.Calc(context_b, "left", True)
+    _ = other.M, other.bias, other.gravity   # moves the scratch context to state b
+    for pivot in (False, True):
+        M, bias, gravity, J = fresh[pivot]
+        chain = early[pivot]
+        np.testing.assert_array_equal(chain.jacobian(head, np.zeros(3)), J)
+        np.testing.assert_array_equal(chain.M, M)
+        np.testing.assert_array_equal(chain.bias, bias)
+        np.testing.assert_array_equal(chain.gravity, gravity)
+    # And state b really differs (the test would be empty otherwise).
+    assert not np.allclose(other.gravity[1:], fresh[True][2][1:])
