@@ -35,6 +35,7 @@ diagram: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_drm.py
 	$(BIN)/python benchmarks/bench_walk.py
+	$(BIN)/python benchmarks/bench_monitor.py
 
 # The README's gallery: run every program and copy its figures to docs/figures.
 figures: walk fourlink model gains diagram

@@ -23,7 +23,8 @@ monitor (:mod:`systems.drm_monitor`) sampling every 3 ms, and writes into DIR:
   side views of the humanoid with its DRM ellipsoids at the joints (scaled
   for visibility) at comparable phases of one step for each gain: the middle
   of the support-foot-flat phase and the middle of the toe-pivot phase of the
-  last step that starts before t = 13.5 s (Fig. 13 a-c);
+  last complete step that starts before t = 13.5 s (for a run that fell: that
+  ends at least 0.5 s before the fall) (Fig. 13 a-c);
 - ``drm_<gain>.npz``: the logged DRM vector (names included) and gait vector.
 
 Transient: the first ``--transient-steps`` leg exchanges (default 5, the
@@ -109,26 +110,30 @@ def _snapshot(plant, context, humanoid, evaluator, support_side, toe_pivot, t, p
             "ellipsoids": ellipsoids, "drmsi": sample.drmsi, "rmsi": sample.rmsi}
 
 
-def _pick_snapshot_times(t, toe_pivot, exchange_count, centre_s):
-    """Middle of the flat and of the toe-pivot run within the last step that
-    starts before ``centre_s`` (else the last step; else the whole run)."""
-    starts = np.flatnonzero(np.diff(exchange_count) > 0) + 1
-    bounds = [0] + list(starts) + [len(t)]
-    chosen = (0, len(t))
-    for a, b in zip(bounds[:-1], bounds[1:]):
-        if b - a < 2:
-            continue
-        if t[a] <= centre_s:
-            chosen = (a, b)
-    a, b = chosen
+def _pick_snapshot_times(t, toe_pivot, exchange_count, centre_s, fell: bool):
+    """Indices of the snapshots: the middle of the longest support-flat run and
+    of the longest toe-pivot run within one step (between two leg exchanges):
+    the last complete step that starts at or before ``centre_s`` and shows both
+    phases, and, when the run fell, ends at least 0.5 s before the fall (so
+    that all gains are drawn in a walking step, not in the collapse). Falls
+    back to the last step, then to the whole run."""
+    starts = list(np.flatnonzero(np.diff(exchange_count) > 0) + 1)
+    t_limit = (t[-1] - 0.5) if (fell and len(t)) else np.inf
+    steps = [(a, b) for a, b in zip(starts[:-1], starts[1:]) if t[b - 1] <= t_limit]
+
+    def both_phases(a, b):
+        return toe_pivot[a:b].any() and (~toe_pivot[a:b].astype(bool)).any()
+
+    candidates = [(a, b) for a, b in steps if t[a] <= centre_s and both_phases(a, b)]
+    if not candidates:
+        candidates = [(a, b) for a, b in steps if both_phases(a, b)]
+    a, b = candidates[-1] if candidates else (0, len(t))
     picks = {}
     for phase, flag in (("support foot flat", 0), ("support toe pivot", 1)):
         run = np.flatnonzero(toe_pivot[a:b] == flag)
+        base = a
         if len(run) == 0:
-            run = np.flatnonzero(toe_pivot == flag)
-            base = 0
-        else:
-            base = a
+            run, base = np.flatnonzero(toe_pivot == flag), 0
         if len(run):
             # the longest contiguous run of this phase
             splits = np.split(run, np.flatnonzero(np.diff(run) > 1) + 1)
@@ -219,7 +224,7 @@ def run_gain(name: str, duration_s: float) -> dict:
     names = monitor.vector_names()
     toe = np.round(drm[:, names.index("toe_pivot")]).astype(int)
     snapshots = []
-    picks = _pick_snapshot_times(t, toe, exchange_count, ZOOM_CENTRE_S)
+    picks = _pick_snapshot_times(t, toe, exchange_count, ZOOM_CENTRE_S, fall["at"] is not None)
     for phase, k in picks.items():
         plant.SetPositionsAndVelocities(scratch, instance, x[k])
         side = "left" if drm[k, names.index("support_is_left")] > 0.5 else "right"
@@ -296,6 +301,13 @@ def gain_statistics(run: dict, transient_steps: int) -> dict:
         "steps_in_step_ranges": len(ranges_drmsi),
         "mean_waist_height_m": float(np.mean(run["waist_z"][after])) if len(t) > first else None,
         "wall_s": run["wall_s"],
+        "fig13_snapshots": [
+            {"time_s": snap["time"], "phase": snap["phase"], "support_side": snap["support_side"],
+             "drmsi": snap["drmsi"], "rmsi": snap["rmsi"],
+             "drm_ellipsoids": [{"label": e["label"], "dimension": int(e["dimension"]),
+                                 "radii": [float(r) for r in np.asarray(e["radii"])[:e["dimension"]]]}
+                                for e in snap["ellipsoids"]]}
+            for snap in run["snapshots"]],
     }
 
 

@@ -88,16 +88,7 @@ from pydrake.geometry import Rgba, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from systems.drm import (
-    DEFAULT_RTOL,
-    PAPER_SCALE,
-    dynamic_manipulability,
-    ellipsoid_of,
-    link_dynamic_manipulability_matrix,
-    null_space_torque_projector,
-    reconfiguration_matrix,
-    unit_ball_volume,
-)
+from systems.drm import DEFAULT_RTOL, PAPER_SCALE, ellipsoid_of, pinv, unit_ball_volume
 from systems.drm_drake import ROW_INDEX, DrmEvaluator, LinkPoint
 
 __all__ = [
@@ -440,43 +431,64 @@ class HumanoidDrmEvaluator:
         J_links = np.where(np.abs(mats.J_links) < atol, 0.0, mats.J_links)
         return chain, dataclasses.replace(mats, J_task=J_task, J_links=J_links)
 
+    def _stacked_ellipsoids(self, M, J_task, J_links):
+        """DRM and RM ellipsoids of all L points in one batched SVD.
+
+        Eq. 14 with one linear solve for every Jacobian:
+        ``X = M^-1 [J_task; J_links]^T``, ``A = J_task M^-1``,
+        ``Lambda_i = J_i M^-1 (I - A^+ A)``; RM: ``J_i (I - J_task^+ J_task)``.
+        Pseudo-inverses and ellipsoids (SVD, rank, radii, measures) are the
+        DRM library's (:func:`systems.drm.pinv`, :func:`systems.drm.ellipsoid_of`).
+        Returns (ellipsoids stacked (2L, p, n): DRM first, then RM; the
+        Yoshikawa measure of the task, scaled).
+        """
+        p = self._params
+        n = M.shape[0]
+        L, rows, _ = J_links.shape
+        X = np.linalg.solve(M, np.vstack([J_task, J_links.reshape(L * rows, n)]).T)
+        A = X[:, :J_task.shape[0]].T                       # J_task M^-1
+        a_links = X[:, J_task.shape[0]:].T.reshape(L, rows, n)   # J_i M^-1
+        eye = np.eye(n)
+        dyn_projector = eye - pinv(A, p.rtol) @ A
+        kin_projector = eye - pinv(J_task, p.rtol) @ J_task
+        stacked = np.concatenate([a_links @ dyn_projector, J_links @ kin_projector])
+        ellipsoids = ellipsoid_of(stacked, scale=p.scale, rtol=p.rtol)
+        yoshikawa = float(np.prod(p.scale * np.linalg.svd(A, compute_uv=False)))
+        return ellipsoids, yoshikawa
+
     def Evaluate(self, plant_context, support_side: str, toe_pivot: bool, time: float = 0.0) -> DrmSample:
         """All indices at the configuration held in ``plant_context``."""
         chain, mats = self.CalcMatrices(plant_context, support_side, toe_pivot)
-        p = self._params
+        L = self.num_links
         if self._dims is None:
             # Each sample's rank as the dimension: the library's full evaluation.
             result = self._evaluators[support_side].Evaluate(mats)
             drm, rm = result.drm, result.rm
             drmsi, rmsi = float(result.drmsi), float(result.rmsi)
             yoshikawa = float(result.dynamic_manipulability)
+            axes = np.concatenate([drm.axes, rm.axes])
+            radii_all = np.concatenate([drm.radii, rm.radii])
+            rank = np.concatenate([drm.rank, rm.rank])
+            measure = np.concatenate([drm.measure, rm.measure])
         else:
-            # Only what the monitor reports (the library's public pieces,
-            # without the link / task dynamic-manipulability ellipsoids of
-            # systems.drm.evaluate): eq. 14 and the kinematic RM matrix.
-            M, J_task, J_links = mats.M, mats.J_task, mats.J_links
-            projector = null_space_torque_projector(J_task, M, rtol=p.rtol)
-            a_links = link_dynamic_manipulability_matrix(J_links, M[None, :, :])
-            drm = ellipsoid_of(a_links @ projector[None, :, :], scale=p.scale, rtol=p.rtol)
-            rm = ellipsoid_of(reconfiguration_matrix(J_links, J_task[None, :, :], rtol=p.rtol),
-                              scale=p.scale, rtol=p.rtol)
-            drmsi = shape_index_fixed_dimensions(drm, self._dims, self._ball)
-            rmsi = shape_index_fixed_dimensions(rm, self._dims, self._ball)
-            yoshikawa = float(dynamic_manipulability(J_task, M, scale=p.scale))
+            both, yoshikawa = self._stacked_ellipsoids(mats.M, mats.J_task, mats.J_links)
+            dims2 = np.concatenate([self._dims, self._dims])
+            sigma = both.scale * both.singular_values               # (2L, k)
+            use = np.arange(sigma.shape[-1])[None, :] < dims2[:, None]
+            volume = np.where(both.rank >= dims2,
+                              np.concatenate([self._ball, self._ball]) * np.where(use, sigma, 1.0).prod(axis=-1),
+                              0.0)
+            drmsi, rmsi = float(volume[:L].sum()), float(volume[L:].sum())
+            axes, radii_all, rank, measure = both.axes, both.radii, both.rank, both.measure
         world = self._plant.world_frame()
         p_WC = np.array([self._plant.CalcPointsPositions(plant_context, frame, np.zeros(3), world)[:, 0]
                          for frame in self._link_frames[support_side]])
-        L = self.num_links
-
-        def frames_and_radii(ellipsoid):
-            R = principal_frames(self._E[None, :, :] @ ellipsoid.axes)
-            radii = np.zeros((L, 3))
-            k = min(3, ellipsoid.radii.shape[-1])
-            radii[:, :k] = ellipsoid.radii[:, :k]
-            return R, radii
-
-        drm_R, drm_radii = frames_and_radii(drm)
-        rm_R, rm_radii = frames_and_radii(rm)
+        R = principal_frames(self._E[None, :, :] @ axes)             # (2L, 3, 3)
+        radii = np.zeros((2 * L, 3))
+        k = min(3, radii_all.shape[-1])
+        radii[:, :k] = radii_all[:, :k]
+        rank = np.asarray(rank, dtype=int)
+        measure = np.asarray(measure, dtype=float)
         return DrmSample(
             time=float(time),
             support_side=support_side,
@@ -486,14 +498,14 @@ class HumanoidDrmEvaluator:
             joint_names=self._joint_names[support_side],
             drmsi=drmsi,
             rmsi=rmsi,
-            drmm=np.asarray(drm.measure, dtype=float),
-            rmm=np.asarray(rm.measure, dtype=float),
-            drm_rank=np.asarray(drm.rank, dtype=int),
-            rm_rank=np.asarray(rm.rank, dtype=int),
+            drmm=measure[:L],
+            rmm=measure[L:],
+            drm_rank=rank[:L],
+            rm_rank=rank[L:],
             dynamic_manipulability=yoshikawa,
             p_WC=p_WC,
-            drm_R_WE=drm_R, drm_radii=drm_radii,
-            rm_R_WE=rm_R, rm_radii=rm_radii,
+            drm_R_WE=R[:L], drm_radii=radii[:L],
+            rm_R_WE=R[L:], rm_radii=radii[L:],
         )
 
 
