@@ -91,6 +91,34 @@ def test_first_step_is_taken(short_walk):
     assert plant.EvalBodyPoseInWorld(scratch, plant.GetBodyByName("head")).translation()[2] > 1.2
 
 
+def test_swing_sole_is_held_toward_its_pitch_in_the_air(short_walk):
+    """swing_ankle_level in the loop: during the first swing, once the foot is clearly in
+    the air, the sole's world pitch is near -swing_foot_toe_up_rad (the ankle damping alone
+    would keep it at its lift-off angle, pitched with the knee)."""
+    scenario, _, handles, _, logs = short_walk
+    c = scenario.controller
+    assert c.uses("swing_ankle_level") and c.swing_foot_toe_up_rad > 0
+    plant = handles.plant
+    instance = handles.humanoid.model_instance
+    scratch = plant.CreateDefaultContext()
+    gait = logs["gait_vector"].data().T
+    state = logs["state"].data().T
+    swing = "left" if scenario.gait.initial_support_side == "right" else "right"
+    first_exchange = int(np.flatnonzero(np.diff(gait[:, 3]) > 0)[0]) + 1
+    pitches, knees = [], []
+    for k in range(0, first_exchange, 5):
+        plant.SetPositionsAndVelocities(scratch, instance, state[k])
+        X_WF = plant.EvalBodyPoseInWorld(scratch, plant.GetBodyByName(f"{swing}_foot"))
+        if X_WF.translation()[2] > 0.09:  # ankle 2 cm above its standing height
+            R = X_WF.rotation().matrix()
+            pitches.append(float(np.arctan2(R[0, 2], R[0, 0])))
+            knees.append(plant.GetJointByName(f"{swing}_knee").get_angle(scratch))
+    assert len(pitches) >= 10, "the swing foot was never clearly in the air"
+    # The knee flexes by several tenths of a radian, the sole stays near its target.
+    assert max(knees) > 0.3
+    np.testing.assert_allclose(pitches, -c.swing_foot_toe_up_rad, atol=0.05)
+
+
 def test_feedforward_restarts_at_the_exchange(short_walk):
     """tau_t5 = A5 cos(2 pi (t - t1)/T) with t1 the logged exchange time (eq. 32)."""
     scenario, _, _, _, logs = short_walk
