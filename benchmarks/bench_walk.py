@@ -89,6 +89,10 @@ def main(argv=None):
     parser.add_argument("--scenario", default="default")
     args = parser.parse_args(argv)
     scenario = load_scenario(args.scenario)
+    # The walking systems only: the DRM monitor has its own benchmark
+    # (benchmarks/bench_monitor.py), so it is off here even where the
+    # scenario enables it (the default does, for the Meshcat ellipsoids).
+    scenario.drm_monitor.enabled = False
     sim_walk, wall_walk, x0 = _walking_rtf(scenario, args.duration)
     sim_plant, wall_plant = _plant_alone_rtf(scenario, sim_walk, x0)
     rtf_walk, rtf_plant = sim_walk / wall_walk, sim_plant / wall_plant

@@ -64,3 +64,9 @@ controller:
 initial:
   stance_half_angle_rad: -0.2
   forward_speed_mps: 0.504
+# The DRM monitor (systems/drm_monitor.py) observes the walk every 3 ms, so
+# that out/walk/walk.html shows the DRM ellipsoids at the joints (paper
+# Fig. 13). It only observes: the walk is the same with it off (high_gain.yaml
+# is this scenario without the monitor; vls-gains switches it on itself).
+drm_monitor:
+  enabled: true
