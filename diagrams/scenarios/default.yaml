@@ -25,11 +25,11 @@
 # exchange (right foot ahead = support, left behind), the pelvis pushed
 # forward at 0.504 m/s. These free values (head lead and height, pelvis
 # pitch, knee flexion, timing and mid-swing distance, sole toe-up, initial
-# speed) are sample s2_1 of a small random search (helper F, see the README:
+# speed) are sample s2_1 of a small random search (docs/walking_study.md:
 # criterion "walks 30 s at 1 ms with >= 30 steps", ranked by the distance to
 # the paper's step length, speed and cycle, checked at 0.5 ms); they are not
 # rounded, because the walk is sensitive to them (toe-up 0.02 instead of
-# 0.055: it stops after 13 steps). D's earlier default (lead 0.07, height
+# 0.055: it stops after 13 steps). The earlier default (lead 0.07, height
 # 1.47, pelvis 0.08, knee 0.7 rad for 0.55 s, no mid-swing rule, no
 # swing-ankle term, 0.6 m/s) walks too, with shorter steps (README).
 name: default
