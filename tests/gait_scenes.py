@@ -92,7 +92,8 @@ class GaitScenes:
         time as the project's ground).
     body_collision: also give the head (its sphere) and the upper body (two spheres along its
         axis) collision geometry, so that a robot that falls touches the floor with them (the
-        project's model has collision geometry on the feet only).
+        model itself has body collision geometry too; these extra spheres remain for
+        scenes that want more contact points on the trunk).
     extra_heel_sphere: one more contact sphere on the left foot, midway between its two heel
         spheres, that is in neither HumanoidModel.heel_geometries nor toe_geometries."""
 

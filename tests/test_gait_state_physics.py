@@ -47,7 +47,7 @@ def ground():
         "gait_heavy": GaitStateParams(period=1e-3, min_normal_force=2000.0),
         # the defaults (3 ms, the paper's sampling time), as the walking diagram uses them
         "gait_default": GaitStateParams(),
-    }, body_collision=True)
+    })
 
 
 @pytest.fixture(scope="module")
