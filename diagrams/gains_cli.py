@@ -145,11 +145,10 @@ def _pick_snapshot_times(t, toe_pivot, exchange_count, centre_s, fell: bool):
 def run_gain(name: str, duration_s: float) -> dict:
     """Simulates one scenario with the DRM monitor; returns plain arrays (picklable)."""
     from pydrake.systems.analysis import Simulator
-    from pydrake.systems.framework import EventStatus
 
     from diagrams.scenario import load_scenario
     from diagrams.walk_cli import step_metrics
-    from diagrams.walking import build_walking_diagram
+    from diagrams.walking import FallMonitor, build_walking_diagram
 
     scenario = load_scenario(name)
     scenario.drm_monitor.enabled = True
@@ -160,31 +159,10 @@ def run_gain(name: str, duration_s: float) -> dict:
     simulator = Simulator(diagram)
     root = simulator.get_mutable_context()
     handles.set_initial_state(root)
-    plant_context = plant.GetMyContextFromRoot(root)
     instance = humanoid.model_instance
-    head = plant.GetBodyByName("head", instance)
     waist = plant.GetBodyByName("waist", instance)
-    fall = {"at": None, "reason": ""}
-    next_check = [0.0]
-
-    def fall_monitor(context):
-        t = context.get_time()
-        if t < next_check[0]:
-            return EventStatus.DidNothing()
-        next_check[0] = t + scenario.fall.check_period_s
-        z_head = plant.EvalBodyPoseInWorld(plant_context, head).translation()[2]
-        z_waist = plant.EvalBodyPoseInWorld(plant_context, waist).translation()[2]
-        reason = ""
-        if z_head < scenario.fall.min_head_height_m:
-            reason = f"head at {z_head:.3f} m < {scenario.fall.min_head_height_m} m"
-        elif z_waist < scenario.fall.min_pelvis_height_m:
-            reason = f"pelvis at {z_waist:.3f} m < {scenario.fall.min_pelvis_height_m} m"
-        if reason:
-            fall["at"], fall["reason"] = t, reason
-            return EventStatus.ReachedTermination(diagram, reason)
-        return EventStatus.DidNothing()
-
-    simulator.set_monitor(fall_monitor)
+    fall = FallMonitor(diagram, handles, root, scenario.fall)
+    simulator.set_monitor(fall)
     simulator.Initialize()
     wall0 = time.perf_counter()
     failure = ""
@@ -224,7 +202,7 @@ def run_gain(name: str, duration_s: float) -> dict:
     names = monitor.vector_names()
     toe = np.round(drm[:, names.index("toe_pivot")]).astype(int)
     snapshots = []
-    picks = _pick_snapshot_times(t, toe, exchange_count, ZOOM_CENTRE_S, fall["at"] is not None)
+    picks = _pick_snapshot_times(t, toe, exchange_count, ZOOM_CENTRE_S, fall.fell_at_s is not None)
     for phase, k in picks.items():
         plant.SetPositionsAndVelocities(scratch, instance, x[k])
         side = "left" if drm[k, names.index("support_is_left")] > 0.5 else "right"
@@ -235,7 +213,7 @@ def run_gain(name: str, duration_s: float) -> dict:
         "kp": list(scenario.controller.kp),
         "t": t, "drm": drm, "names": names, "gait": gait,
         "waist_z": waist_W[:, 2], "exchange_count": exchange_count,
-        "fell": fall["at"] is not None, "fell_at_s": fall["at"], "fall_reason": fall["reason"],
+        "fell": fall.fell_at_s is not None, "fell_at_s": fall.fell_at_s, "fall_reason": fall.reason,
         "failure": failure,
         "duration_s": float(root.get_time()),
         "steps": int(steps),

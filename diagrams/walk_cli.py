@@ -245,9 +245,8 @@ def run(args) -> int:
     # Heavy imports after argument checks (fast errors).
     from pydrake.geometry import Meshcat, StartMeshcat
     from pydrake.systems.analysis import Simulator
-    from pydrake.systems.framework import EventStatus
 
-    from diagrams.walking import build_walking_diagram
+    from diagrams.walking import FallMonitor, build_walking_diagram
     from systems.gait_state import STATE_BY_CODE
 
     def say(message):
@@ -270,30 +269,8 @@ def run(args) -> int:
         simulator = Simulator(diagram)
         root = simulator.get_mutable_context()
         handles.set_initial_state(root)
-        plant_context = plant.GetMyContextFromRoot(root)
-        head = plant.GetBodyByName("head", handles.humanoid.model_instance)
-        waist = plant.GetBodyByName("waist", handles.humanoid.model_instance)
-        fall = {"at": None, "reason": ""}
-        next_check = [0.0]
-
-        def monitor(context):
-            t = context.get_time()
-            if t < next_check[0]:
-                return EventStatus.DidNothing()
-            next_check[0] = t + scenario.fall.check_period_s
-            z_head = plant.EvalBodyPoseInWorld(plant_context, head).translation()[2]
-            z_waist = plant.EvalBodyPoseInWorld(plant_context, waist).translation()[2]
-            reason = ""
-            if z_head < scenario.fall.min_head_height_m:
-                reason = f"head at {z_head:.3f} m < {scenario.fall.min_head_height_m} m"
-            elif z_waist < scenario.fall.min_pelvis_height_m:
-                reason = f"pelvis at {z_waist:.3f} m < {scenario.fall.min_pelvis_height_m} m"
-            if reason:
-                fall["at"], fall["reason"] = t, reason
-                return EventStatus.ReachedTermination(diagram, reason)
-            return EventStatus.DidNothing()
-
-        simulator.set_monitor(monitor)
+        fall = FallMonitor(diagram, handles, root, scenario.fall)
+        simulator.set_monitor(fall)
         visualizer = handles.meshcat_visualizer
         if visualizer is not None and not args.no_html:
             visualizer.StartRecording(set_transforms_while_recording=args.meshcat)
@@ -312,14 +289,14 @@ def run(args) -> int:
                 say(f"t = {root.get_time():6.2f} / {args.duration:g} s   wall "
                     f"{time.perf_counter() - wall0:6.1f} s   steps {report.exchange_count:3d}   "
                     f"state {report.state}")
-                if fall["at"] is not None:  # the monitor stopped the run
+                if fall.fell_at_s is not None:  # the monitor stopped the run
                     break
         except Exception as e:  # the run failed: keep what was logged
             failure = f"{type(e).__name__}: {str(e).strip().splitlines()[0] if str(e).strip() else ''}"
         wall = time.perf_counter() - wall0
         t_end = root.get_time()
-        if fall["at"] is not None:
-            say(f"fell at t = {fall['at']:.3f} s ({fall['reason']})")
+        if fall.fell_at_s is not None:
+            say(f"fell at t = {fall.fell_at_s:.3f} s ({fall.reason})")
         if failure:
             say(f"simulation failed at t = {t_end:.3f} s: {failure}")
 
@@ -335,6 +312,8 @@ def run(args) -> int:
         instance = handles.humanoid.model_instance
         scratch = plant.CreateDefaultContext()
         feet = {side: plant.GetBodyByName(f"{side}_foot", instance) for side in ("left", "right")}
+        head = plant.GetBodyByName("head", instance)
+        waist = plant.GetBodyByName("waist", instance)
         neck = np.zeros((len(ts), 3))
         neck_velocity = np.zeros((len(ts), 3))
         foot_W = {side: np.zeros((len(ts), 3)) for side in feet}
@@ -366,9 +345,9 @@ def run(args) -> int:
         n_transient = min(TRANSIENT_STEPS, max(len(idx) // 2, 0))
         summary = {
             "scenario": scenario.name,
-            "fell": fall["at"] is not None,
-            "fell_at_s": fall["at"],
-            "fall_reason": fall["reason"],
+            "fell": fall.fell_at_s is not None,
+            "fell_at_s": fall.fell_at_s,
+            "fall_reason": fall.reason,
             "failed": bool(failure),
             "failure": failure,
             "duration_s": float(t_end),
@@ -406,7 +385,7 @@ def run(args) -> int:
         steps_text += f", mean step {summary['mean_step_length_m']:.3f} m"
     if summary["mean_speed_kmh"] is not None:
         steps_text += f", {summary['mean_speed_kmh']:.2f} km/h"
-    outcome = (f"fell at {fall['at']:.2f} s" if fall["at"] is not None
+    outcome = (f"fell at {fall.fell_at_s:.2f} s" if fall.fell_at_s is not None
                else (f"FAILED at {t_end:.2f} s" if failure else f"walked {t_end:.2f} s"))
     print(f"{outcome}; {steps_text}; wall {wall:.1f} s -> {out}")
     if failure:

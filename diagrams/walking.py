@@ -25,7 +25,7 @@ from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.plant import (
     AddMultibodyPlant, MultibodyPlantConfig)
 from pydrake.multibody.tree import PdControllerGains, SpatialInertia, UnitInertia
-from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.framework import DiagramBuilder, EventStatus
 from pydrake.systems.primitives import LogVectorOutput
 
 from diagrams.scenario import Scenario, validate_scenario
@@ -235,3 +235,46 @@ def build_walking_diagram(scenario: Scenario, *, meshcat=None):
         support_rooted=support_rooted, loggers=loggers, initial_state=initial_state,
         posture_pd_joints=posture_joints, meshcat_visualizer=visualizer, extras=extras)
     return diagram, handles
+
+
+class FallMonitor:
+    """A Simulator monitor that stops a walk at a fall.
+
+    Every ``fall.check_period_s`` of simulated time it compares the neck (the
+    head body origin) and the pelvis (waist body) heights with
+    ``fall.min_head_height_m`` and ``fall.min_pelvis_height_m``; at a fall it
+    records the time and the reason and ends the simulation
+    (``EventStatus.ReachedTermination``). Use:
+    ``simulator.set_monitor(FallMonitor(diagram, handles, root_context, scenario.fall))``.
+    """
+
+    def __init__(self, diagram, handles: WalkingHandles, root_context, fall_config):
+        self._diagram = diagram
+        self._plant = handles.plant
+        self._plant_context = handles.plant.GetMyContextFromRoot(root_context)
+        instance = handles.humanoid.model_instance
+        self._head = handles.plant.GetBodyByName("head", instance)
+        self._waist = handles.plant.GetBodyByName("waist", instance)
+        self._config = fall_config
+        self._next_check_s = 0.0
+        # Time of the fall [s], None while the robot stands or walks.
+        self.fell_at_s = None
+        # Which height fell below its threshold ("" before a fall).
+        self.reason = ""
+
+    def __call__(self, context):
+        t = context.get_time()
+        if t < self._next_check_s:
+            return EventStatus.DidNothing()
+        self._next_check_s = t + self._config.check_period_s
+        z_head = self._plant.EvalBodyPoseInWorld(self._plant_context, self._head).translation()[2]
+        z_waist = self._plant.EvalBodyPoseInWorld(self._plant_context, self._waist).translation()[2]
+        reason = ""
+        if z_head < self._config.min_head_height_m:
+            reason = f"head at {z_head:.3f} m < {self._config.min_head_height_m} m"
+        elif z_waist < self._config.min_pelvis_height_m:
+            reason = f"pelvis at {z_waist:.3f} m < {self._config.min_pelvis_height_m} m"
+        if reason:
+            self.fell_at_s, self.reason = t, reason
+            return EventStatus.ReachedTermination(self._diagram, reason)
+        return EventStatus.DidNothing()

@@ -398,6 +398,37 @@ class VlsController(LeafSystem):
         # initial joint angles it holds the posture joints at.
         self._joints = {name: plant.GetJointByName(name, humanoid.model_instance)
                         for name in self._actuator_row}
+
+        # Everything below is constant for this configuration: computed once
+        # here instead of at every update (the config is this system's own
+        # copy and is not changed after construction).
+        switches = ("gravity_compensation", "ankle_within_sole", "swing_ankle_level",
+                    "exchange_filter", "posture_pd", "trunk_upright", "swing_knee_pd")
+        # The added terms that are active (augmented mode and switch on).
+        self._active_terms = frozenset(name for name in switches if config.uses(name))
+        self._hip_sign = -1.0 if config.hip_feedforward_positive == "flexion" else 1.0
+        # Support-ankle torque limits of ankle_within_sole [N·m].
+        f = config.sole_torque_fraction * self._weight
+        self._ankle_limits = (-f * self._heel_distance, f * self._toe_distance)
+        # Rotation of Sigma_Hd in the world (its pitch is a fixed world value).
+        self._R_WHd = RotationMatrix.MakeYRotation(config.desired_head_pitch_rad)
+        # Actuator rows per side and joint, and per-actuator indices into the
+        # plant state x = [q; v] (position, velocity), all in actuator order.
+        self._rows = {(side, joint): self._actuator_row[f"{side}_{joint}"]
+                      for side in ("left", "right") for joint in ("hip", "knee", "ankle")
+                      if f"{side}_{joint}" in self._actuator_row}
+        self._waist_roll_row = self._actuator_row["waist_roll"]
+        nq = plant.num_positions()
+        self._actuator_rows = np.array(list(self._actuator_row.values()), dtype=int)
+        self._actuator_q_index = np.array(
+            [self._joints[name].position_start() for name in self._actuator_row], dtype=int)
+        self._actuator_v_index = np.array(
+            [nq + self._joints[name].velocity_start() for name in self._actuator_row], dtype=int)
+        # Chain coordinates of the swing leg, a boolean mask over
+        # chain.coordinate_names per (support side, toe pivot); filled the
+        # first time each chain layout is seen (the layout depends on these
+        # two only).
+        self._swing_leg_masks = {}
         self._pd_state = None
         if config.uses("posture_pd") or config.uses("trunk_upright") or config.uses("swing_knee_pd"):
             self._q0_state = self.DeclareDiscreteState(nu)
@@ -415,9 +446,11 @@ class VlsController(LeafSystem):
     def config(self) -> VlsControllerConfig:
         return self._config
 
-    def _set_plant_state(self, context) -> None:
+    def _set_plant_state(self, context) -> np.ndarray:
+        """Copies the "state" input into the scratch context; returns it, x = [q; v]."""
         x = self._state_input.Eval(context)
         self._plant.SetPositionsAndVelocities(self._plant_context, x)
+        return x
 
     def _head_position(self) -> np.ndarray:
         X_WB = self._plant.EvalBodyPoseInWorld(self._plant_context, self._head_body)
@@ -437,13 +470,11 @@ class VlsController(LeafSystem):
         return memory[0]
 
     def _X_WHd(self, x_d: float, y_d: float) -> RigidTransform:
-        c = self._config
-        R = RotationMatrix.MakeYRotation(c.desired_head_pitch_rad)
-        return RigidTransform(R, [x_d, y_d, c.desired_head_height_m])
+        return RigidTransform(self._R_WHd, [x_d, y_d, self._config.desired_head_height_m])
 
     # ---------------------------------------------------------------- events
     def _Initialize(self, context, discrete_state):
-        self._set_plant_state(context)
+        x = self._set_plant_state(context)
         c = self._config
         report = self._gait_report_input.Eval(context)
         if c.desired_head_rule in ("ahead_of_support_foot", "advancing_from_support_foot"):
@@ -455,34 +486,34 @@ class VlsController(LeafSystem):
                            1.0 if report.support_side == "left" else 0.0, report.t1])
         discrete_state.get_mutable_vector(self._memory_state).SetFromVector(memory)
         if self._pd_state is not None:
-            q = self._plant.GetPositions(self._plant_context)
             q0 = np.zeros(self._nu)
-            for name, row in self._actuator_row.items():
-                q0[row] = q[self._joints[name].position_start()]
+            q0[self._actuator_rows] = x[self._actuator_q_index]
             discrete_state.get_mutable_vector(self._q0_state).SetFromVector(q0)
             discrete_state.get_mutable_vector(self._pd_state).SetFromVector(
-                self.pd_desired_state(report.support_side, q0, context.get_time(), report.t1))
-        self._Compute(context, discrete_state, memory)
+                self.pd_desired_state(report.support_side, q0, context.get_time(), report.t1,
+                                      x=x))
+        self._Compute(context, discrete_state, memory, report, x)
 
     def _Update(self, context, discrete_state):
-        self._set_plant_state(context)
+        x = self._set_plant_state(context)
         memory = np.array(context.get_discrete_state(self._memory_state).get_value())
         report = self._gait_report_input.Eval(context)
         c = self._config
+        exchange_filter = "exchange_filter" in self._active_terms
         if report.exchange_count != int(round(memory[1])):
             memory[1] = float(report.exchange_count)
             accepted = "left" if memory[5] > 0.5 else "right"
             if report.support_side != accepted:
                 advance = self._foot_x(report.support_side) - self._foot_x(accepted)
-                if not c.uses("exchange_filter") or advance >= c.exchange_min_advance_m:
+                if not exchange_filter or advance >= c.exchange_min_advance_m:
                     memory[5] = 1.0 if report.support_side == "left" else 0.0
                     memory[6] = report.t1
                     if c.desired_head_rule in ("ahead_of_support_foot",
                                                "advancing_from_support_foot"):
                         memory[0] = self._foot_x(report.support_side) + c.desired_head_lead_m
-            elif not c.uses("exchange_filter"):
+            elif not exchange_filter:
                 memory[6] = report.t1
-        self._Compute(context, discrete_state, memory)
+        self._Compute(context, discrete_state, memory, report, x)
 
     @staticmethod
     def accepted_step(report, memory):

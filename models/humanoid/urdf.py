@@ -177,6 +177,27 @@ def _massless_link(name: str) -> list[str]:
     ]
 
 
+def _collision(name: str, origin, geometry_xml: str,
+               p: HumanoidParams) -> list[str]:
+    """A collision element with the table's ground-contact properties."""
+    return [
+        f'    <collision name="{name}">',
+        f'      <origin xyz="{_xyz(origin)}" rpy="0 0 0"/>',
+        f"      <geometry>{geometry_xml}</geometry>",
+        "      <drake:proximity_properties>",
+        f'        <drake:mu_static value="{_f(p.friction)}"/>',
+        f'        <drake:mu_dynamic value="{_f(p.friction)}"/>',
+        f'        <drake:point_contact_stiffness '
+        f'value="{_f(p.point_contact_stiffness)}"/>',
+        f'        <drake:hunt_crossley_dissipation '
+        f'value="{_f(p.hunt_crossley_dissipation)}"/>',
+        f'        <drake:relaxation_time '
+        f'value="{_f(p.relaxation_time)}"/>',
+        "      </drake:proximity_properties>",
+        "    </collision>",
+    ]
+
+
 def _body_link(body: str, table_link: str, p: HumanoidParams) -> list[str]:
     row = p.links[table_link]
     shape, size, center = link_solid(table_link, p)
@@ -205,41 +226,15 @@ def _body_link(body: str, table_link: str, p: HumanoidParams) -> list[str]:
         # and the gait-state system can report the fall from the contact.
         # The robot's own geometries never collide with each other (see the
         # collision filter group at the end of the file).
-        lines += [
-            f'    <collision name="{body}_collision">',
-            f'      <origin xyz="{_xyz(center)}" rpy="0 0 0"/>',
-            f"      <geometry>{_geometry_xml(shape, size)}</geometry>",
-            "      <drake:proximity_properties>",
-            f'        <drake:mu_static value="{_f(p.friction)}"/>',
-            f'        <drake:mu_dynamic value="{_f(p.friction)}"/>',
-            f'        <drake:point_contact_stiffness '
-            f'value="{_f(p.point_contact_stiffness)}"/>',
-            f'        <drake:hunt_crossley_dissipation '
-            f'value="{_f(p.hunt_crossley_dissipation)}"/>',
-            f'        <drake:relaxation_time '
-            f'value="{_f(p.relaxation_time)}"/>',
-            "      </drake:proximity_properties>",
-            "    </collision>",
-        ]
+        lines += _collision(f"{body}_collision", center,
+                            _geometry_xml(shape, size), p)
     if table_link == "foot":
         side = body.split("_")[0]
         r = p.contact_sphere_radius
         for corner, center_c in contact_points(p).items():
+            lines += _collision(f"{side}_{corner}", center_c,
+                                f'<sphere radius="{_f(r)}"/>', p)
             lines += [
-                f'    <collision name="{side}_{corner}">',
-                f'      <origin xyz="{_xyz(center_c)}" rpy="0 0 0"/>',
-                f'      <geometry><sphere radius="{_f(r)}"/></geometry>',
-                "      <drake:proximity_properties>",
-                f'        <drake:mu_static value="{_f(p.friction)}"/>',
-                f'        <drake:mu_dynamic value="{_f(p.friction)}"/>',
-                f'        <drake:point_contact_stiffness '
-                f'value="{_f(p.point_contact_stiffness)}"/>',
-                f'        <drake:hunt_crossley_dissipation '
-                f'value="{_f(p.hunt_crossley_dissipation)}"/>',
-                f'        <drake:relaxation_time '
-                f'value="{_f(p.relaxation_time)}"/>',
-                "      </drake:proximity_properties>",
-                "    </collision>",
                 f'    <visual name="{side}_{corner}_visual">',
                 f'      <origin xyz="{_xyz(center_c)}" rpy="0 0 0"/>',
                 f'      <geometry><sphere radius="{_f(r)}"/></geometry>',
