@@ -64,6 +64,7 @@ time) in a periodic discrete update and held (zero-order hold).
 """
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -304,6 +305,15 @@ def sagittal_pose_error(X_HR: RigidTransform, X_HdR: RigidTransform,
     return np.array([w_W[1], p_W[0], p_W[2]])
 
 
+def clip_scalar(value: float, low: float, high: float) -> float:
+    """np.clip(value, low, high) of one number, without numpy's call overhead.
+
+    Same result as np.clip, which is minimum(maximum(value, low), high),
+    also for NaN (kept) and for low > high (gives high).
+    """
+    return min(max(value, low), high)
+
+
 def feedforward_torques(t: float, t1: float, support_side: str, *, hip_amplitude: float,
                         waist_amplitude: float, period: float) -> tuple[float, float]:
     """(tau_t5 on the swing hip, tau_w11 on waist_roll) of eq. 32-33 [N·m]."""
@@ -412,8 +422,8 @@ class VlsController(LeafSystem):
         self._ankle_limits = (-f * self._heel_distance, f * self._toe_distance)
         # Rotation of Sigma_Hd in the world (its pitch is a fixed world value).
         self._R_WHd = RotationMatrix.MakeYRotation(config.desired_head_pitch_rad)
-        # Actuator rows per side and joint, and per-actuator indices into the
-        # plant state x = [q; v] (position, velocity), all in actuator order.
+        # Actuator rows per side and joint; all actuator rows and the indices
+        # of their joint positions in the plant state x = [q; v].
         self._rows = {(side, joint): self._actuator_row[f"{side}_{joint}"]
                       for side in ("left", "right") for joint in ("hip", "knee", "ankle")
                       if f"{side}_{joint}" in self._actuator_row}
@@ -422,12 +432,27 @@ class VlsController(LeafSystem):
         self._actuator_rows = np.array(list(self._actuator_row.values()), dtype=int)
         self._actuator_q_index = np.array(
             [self._joints[name].position_start() for name in self._actuator_row], dtype=int)
-        self._actuator_v_index = np.array(
-            [nq + self._joints[name].velocity_start() for name in self._actuator_row], dtype=int)
+        # Both sides' hip and knee: (rows of desired q, rows of desired v,
+        # indices into x of their q, of their v) for "hold the sampled state".
+        self._sampled_state_index = {}
+        for joint in ("hip", "knee"):
+            names = [f"{side}_{joint}" for side in ("left", "right")
+                     if f"{side}_{joint}" in self._actuator_row]
+            rows = np.array([self._actuator_row[name] for name in names], dtype=int)
+            self._sampled_state_index[joint] = (
+                rows, nu + rows,
+                np.array([self._joints[name].position_start() for name in names], dtype=int),
+                np.array([nq + self._joints[name].velocity_start() for name in names], dtype=int))
+        # x indices of each hip's (q, v), for the trunk_upright target.
+        self._hip_state_index = {
+            side: (self._joints[f"{side}_hip"].position_start(),
+                   nq + self._joints[f"{side}_hip"].velocity_start())
+            for side in ("left", "right")}
+        self._head_frame = self._head_body.body_frame()
         # Chain coordinates of the swing leg, a boolean mask over
-        # chain.coordinate_names per (support side, toe pivot); filled the
-        # first time each chain layout is seen (the layout depends on these
-        # two only).
+        # chain.coordinate_names per (support side, toe pivot, swing side);
+        # filled the first time each is seen (the chain layout depends on the
+        # support side and toe pivot only).
         self._swing_leg_masks = {}
         self._pd_state = None
         if config.uses("posture_pd") or config.uses("trunk_upright") or config.uses("swing_knee_pd"):
@@ -470,7 +495,8 @@ class VlsController(LeafSystem):
         return memory[0]
 
     def _X_WHd(self, x_d: float, y_d: float) -> RigidTransform:
-        return RigidTransform(self._R_WHd, [x_d, y_d, self._config.desired_head_height_m])
+        return RigidTransform(self._R_WHd,
+                              np.array([x_d, y_d, self._config.desired_head_height_m]))
 
     # ---------------------------------------------------------------- events
     def _Initialize(self, context, discrete_state):
@@ -500,7 +526,7 @@ class VlsController(LeafSystem):
         report = self._gait_report_input.Eval(context)
         c = self._config
         exchange_filter = "exchange_filter" in self._active_terms
-        if report.exchange_count != int(round(memory[1])):
+        if report.exchange_count != int(round(float(memory[1]))):
             memory[1] = float(report.exchange_count)
             accepted = "left" if memory[5] > 0.5 else "right"
             if report.support_side != accepted:
@@ -523,11 +549,12 @@ class VlsController(LeafSystem):
         toe_pivot = bool(report.toe_pivot) and report.support_side == support
         return support, swing, float(memory[6]), toe_pivot
 
-    def _Compute(self, context, discrete_state, memory):
+    def _Compute(self, context, discrete_state, memory, report, x):
+        """The law at the context's time; report = the gait_report input, x = the plant state."""
         c = self._config
+        active = self._active_terms
         t = context.get_time()
         X_HR = self._X_HR_input.Eval(context)
-        report = self._gait_report_input.Eval(context)
         support, swing, t1, toe_pivot = self.accepted_step(report, memory)
 
         # Eq. 30: H_T_Hd = H_T_R (Hd_T_R)^-1, with Hd given relative to R.
@@ -539,10 +566,12 @@ class VlsController(LeafSystem):
 
         # Eq. 31: tau_h = J_h^T Kp dpsi on the support-rooted chain.
         chain = self._support_rooted.Calc(self._plant_context, support, toe_pivot)
-        J_h = chain.jacobian(self._head_body.body_frame(), self._p_BC, rows=PAPER_PATTERN)
+        J_h = chain.jacobian(self._head_frame, self._p_BC, rows=PAPER_PATTERN)
         tau_chain = J_h.T @ (self._kp * dpsi)
-        u = np.asarray(chain.actuation_from_chain(tau_chain), dtype=float).copy()
-        tau_h_norm = float(np.linalg.norm(u))
+        # actuation_from_chain returns a new float array: u may be modified.
+        u = chain.actuation_from_chain(tau_chain)
+        # |u|, computed as np.linalg.norm does for a 1-D float array.
+        tau_h_norm = math.sqrt(u.dot(u))
 
         # Eq. 32-33: feed-forward timed from the last leg exchange t1.
         tau_t5, tau_w11 = feedforward_torques(
@@ -550,82 +579,86 @@ class VlsController(LeafSystem):
             hip_amplitude=c.hip_feedforward_amplitude_nm,
             waist_amplitude=c.waist_feedforward_amplitude_nm,
             period=c.feedforward_period_s)
-        hip_sign = -1.0 if c.hip_feedforward_positive == "flexion" else 1.0
-        u[self._actuator_row[f"{swing}_hip"]] += hip_sign * tau_t5
-        u[self._actuator_row["waist_roll"]] += tau_w11
+        u[self._rows[swing, "hip"]] += self._hip_sign * tau_t5
+        u[self._waist_roll_row] += tau_w11
 
         # Added terms (augmented mode only).
         tau_g_norm = 0.0
-        if c.uses("gravity_compensation"):
+        if "gravity_compensation" in active:
             g_chain = self.gravity_torque(chain)
             if chain.toe_pivot and not c.gravity_compensation_pivoting_ankle:
                 g_chain[1] = 0.0  # q2, the support ankle (q1 is index 0)
             if not c.gravity_compensation_swing_leg:
-                for k, name in enumerate(chain.coordinate_names):
-                    if name.startswith(f"{swing}_"):
-                        g_chain[k] = 0.0
-            u_g = c.gravity_compensation_fraction * np.asarray(
-                chain.actuation_from_chain(g_chain), dtype=float)
+                g_chain[self._swing_leg_mask(chain, swing)] = 0.0
+            u_g = c.gravity_compensation_fraction * chain.actuation_from_chain(g_chain)
             u += u_g
-            tau_g_norm = float(np.linalg.norm(u_g))
+            tau_g_norm = math.sqrt(u_g.dot(u_g))
 
-        if c.uses("ankle_within_sole"):
-            row = self._actuator_row[f"{support}_ankle"]
-            f = c.sole_torque_fraction * self._weight
-            u[row] = float(np.clip(u[row], -f * self._heel_distance, f * self._toe_distance))
+        if "ankle_within_sole" in active:
+            row = self._rows[support, "ankle"]
+            low, high = self._ankle_limits
+            u[row] = float(clip_scalar(u[row], low, high))
 
-        if c.uses("swing_ankle_level"):
+        if "swing_ankle_level" in active:
             evidence = report.evidence.get(swing) if report.evidence else None
             if evidence is None or not evidence.in_contact:
                 R = self._plant.EvalBodyPoseInWorld(
                     self._plant_context, self._foot_bodies[swing]).rotation().matrix()
                 foot_pitch = float(np.arctan2(R[0, 2], R[0, 0]))
                 tau = c.swing_ankle_kp * (-c.swing_foot_toe_up_rad - foot_pitch)
-                u[self._actuator_row[f"{swing}_ankle"]] += float(
-                    np.clip(tau, -c.swing_ankle_max_nm, c.swing_ankle_max_nm))
+                u[self._rows[swing, "ankle"]] += float(
+                    clip_scalar(tau, -c.swing_ankle_max_nm, c.swing_ankle_max_nm))
 
         if self._pd_state is not None:
-            q0 = np.array(discrete_state.get_vector(self._q0_state).get_value())
+            q0 = discrete_state.get_vector(self._q0_state).get_value()
             discrete_state.get_mutable_vector(self._pd_state).SetFromVector(
                 self.pd_desired_state(support, q0, t, t1,
-                                      report.evidence[swing].normal_force))
+                                      report.evidence[swing].normal_force, x=x))
 
         discrete_state.get_mutable_vector(self._actuation_state).SetFromVector(u)
         discrete_state.get_mutable_vector(self._error_state).SetFromVector(dpsi)
         discrete_state.get_mutable_vector(self._terms_state).SetFromVector(
             [tau_h_norm, tau_t5, tau_w11, tau_g_norm])
-        memory = np.array(memory)
         memory[2:5] = [x_d, c.desired_head_height_m, c.desired_head_pitch_rad]
         discrete_state.get_mutable_vector(self._memory_state).SetFromVector(memory)
 
+    def _swing_leg_mask(self, chain, swing: str) -> np.ndarray:
+        """Boolean mask of chain.coordinate_names: the swing leg's joints ("{swing}_...")."""
+        key = (chain.support_side, chain.toe_pivot, swing)
+        mask = self._swing_leg_masks.get(key)
+        if mask is None:
+            mask = np.array([name.startswith(f"{swing}_") for name in chain.coordinate_names])
+            self._swing_leg_masks[key] = mask
+        return mask
+
     def pd_desired_state(self, support_side: str, q0, t: float = 0.0,
-                         t1: float = 0.0, swing_load: float | None = None) -> np.ndarray:
-        """Desired [q; v] (actuator order) for Drake's joint PD (posture_pd, trunk_upright)."""
+                         t1: float = 0.0, swing_load: float | None = None, *,
+                         x: np.ndarray | None = None) -> np.ndarray:
+        """Desired [q; v] (actuator order) for Drake's joint PD (posture_pd, trunk_upright).
+
+        x: the plant state [q; v] the scratch context holds (read from it when None).
+        """
         c = self._config
+        active = self._active_terms
         nu = self._nu
+        if x is None:
+            x = self._plant.GetPositionsAndVelocities(self._plant_context)
         desired = np.zeros(2 * nu)
-        q = self._plant.GetPositions(self._plant_context)
-        v = self._plant.GetVelocities(self._plant_context)
-        for name, row in self._actuator_row.items():
-            joint = self._joints[name]
-            desired[row] = q0[row]
-            if c.uses("trunk_upright") and name in ("left_hip", "right_hip"):
-                # Swing hip: its own state (the PD is inactive at the sample).
-                desired[row] = q[joint.position_start()]
-                desired[nu + row] = v[joint.velocity_start()]
-        if c.uses("swing_knee_pd"):
-            for side in ("left", "right"):
-                joint = self._joints[f"{side}_knee"]
-                row = self._actuator_row[f"{side}_knee"]
-                desired[row] = q[joint.position_start()]
-                desired[nu + row] = v[joint.velocity_start()]
+        rows = self._actuator_rows
+        desired[rows] = np.asarray(q0)[rows]
+        if "trunk_upright" in active:
+            # Swing hip: its own state (the PD is inactive at the sample); the
+            # support hip's entry is replaced below.
+            self._hold_sampled_state(desired, x, "hip")
+        if "swing_knee_pd" in active:
+            self._hold_sampled_state(desired, x, "knee")
             if c.support_knee_straight:
-                row = self._actuator_row[f"{support_side}_knee"]
+                row = self._rows[support_side, "knee"]
                 desired[row] = 0.0
                 desired[nu + row] = 0.0
             swing = "left" if support_side == "right" else "right"
             load = swing_load if swing_load is not None else 0.0
-            row = self._actuator_row[f"{swing}_knee"]
+            row = self._rows[swing, "knee"]
             flexing = t - t1 < c.swing_knee_duration_s
             if flexing and c.swing_knee_extend_at_mid_swing:
                 if c.swing_knee_extend_reference == "pelvis":
@@ -643,7 +676,7 @@ class VlsController(LeafSystem):
                     and load >= c.swing_knee_unload_fraction * self._weight):
                 desired[row] = 0.0
                 desired[nu + row] = 0.0
-        if c.uses("trunk_upright"):
+        if "trunk_upright" in active:
             X_WP = self._plant.EvalBodyPoseInWorld(self._plant_context, self._waist_body)
             R = X_WP.rotation().matrix()
             pitch = float(np.arctan2(R[0, 2], R[0, 0]))
@@ -651,11 +684,17 @@ class VlsController(LeafSystem):
                 self._plant_context, self._waist_body).rotational()[1])
             # Thigh pitch = pelvis pitch + hip angle; desired hip angle keeps the
             # thigh where it is and brings the pelvis to trunk_pitch_rad.
-            joint = self._joints[f"{support_side}_hip"]
-            row = self._actuator_row[f"{support_side}_hip"]
-            desired[row] = q[joint.position_start()] + pitch - c.trunk_pitch_rad
-            desired[nu + row] = v[joint.velocity_start()] + rate
+            row = self._rows[support_side, "hip"]
+            q_index, v_index = self._hip_state_index[support_side]
+            desired[row] = x[q_index] + pitch - c.trunk_pitch_rad
+            desired[nu + row] = x[v_index] + rate
         return desired
+
+    def _hold_sampled_state(self, desired: np.ndarray, x: np.ndarray, joint: str) -> None:
+        """Desired state of both sides' `joint` ("hip", "knee") = their own sampled state."""
+        q_rows, v_rows, q_index, v_index = self._sampled_state_index[joint]
+        desired[q_rows] = x[q_index]
+        desired[v_rows] = x[v_index]
 
     @staticmethod
     def gravity_torque(chain) -> np.ndarray:
