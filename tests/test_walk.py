@@ -201,3 +201,33 @@ def test_same_scenario_same_numbers():
             handles.plant.GetMyContextFromRoot(root)).copy())
     np.testing.assert_array_equal(finals[0], finals[1])
     assert np.abs(finals[0] - handles.initial_state).max() > 1e-3  # it moved
+
+
+def _walk(name, duration_s):
+    """summary.json of `vls-walk --scenario name --duration duration_s`."""
+    import tempfile
+    from pathlib import Path
+
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "walk"
+        result = subprocess.run(
+            [sys.executable, "-m", "diagrams.walk_cli", "--scenario", name, "--duration",
+             str(duration_s), "--out", str(out), "--quiet", "--no-html"],
+            capture_output=True, text=True, timeout=300)
+        summary = json.loads((out / "summary.json").read_text())
+    return result.returncode, summary
+
+
+def test_paper_law_alone_falls_and_the_augmented_law_walks():
+    """The README's two headline facts, as physics: eq. 30-33 alone falls
+    within 2 s (the pelvis sinks below its threshold); the default scenario
+    walks 6 s without falling, forward, with steps of about the measured
+    0.15 m."""
+    code, paper = _walk("paper_exact", 3.0)
+    assert code == 0 and paper["fell"] and paper["fell_at_s"] < 2.0, paper["fall_reason"]
+    code, default = _walk("high_gain", 6.0)
+    assert code == 0 and not default["fell"]
+    assert default["steps"] >= 10
+    after_start = default["step_lengths_m"][3:]
+    assert min(after_start) > 0.05 and 0.10 < np.mean(after_start) < 0.20
+    assert 0.5 < default["mean_speed_kmh"] < 2.0
