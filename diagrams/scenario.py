@@ -24,10 +24,12 @@ from pydrake.common.yaml import yaml_dump_typed, yaml_load, yaml_load_typed
 
 from systems.drm_monitor import DrmMonitorConfig, monitor_params_from_config
 from systems.vls_controller import (
-    CONTROLLER_MODES, DESIRED_HEAD_RULES, HIP_FEEDFORWARD_DIRECTIONS, SWING_KNEE_EXTEND_REFERENCES,
-    VlsControllerConfig)
+    CONTROLLER_MODES, DESIRED_HEAD_RULES, HIP_FEEDFORWARD_DIRECTIONS, SOLE_TORQUE_LOADS,
+    SWING_KNEE_EXTEND_REFERENCES, VlsControllerConfig)
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
+# Values of InitialConditionConfig.velocity_rule.
+INITIAL_VELOCITY_RULES = ("pelvis", "pivot_support_foot")
 
 class ScenarioError(ValueError):
     """A scenario file or value is invalid; the message names the key."""
@@ -90,6 +92,15 @@ class InitialConditionConfig:
     lean_rad: float = 0.0
     # Initial forward velocity of the pelvis [m/s].
     forward_speed_mps: float = 0.0
+    # How forward_speed_mps is given to the body: "pelvis" sets only the
+    # pelvis (base_x) rate, so at t = 0 every body, feet included, moves
+    # forward at that speed (the feet then slide until friction stops them:
+    # a shove rather than a walking speed); "pivot_support_foot" turns the
+    # whole body rigidly about the support ankle with the support foot at
+    # rest (its ankle turns back at the body's pitch rate), the pelvis moving
+    # forward at forward_speed_mps: an inverted pendulum in mid-stance, with
+    # the trailing foot lifting off.
+    velocity_rule: str = "pelvis"
 
 
 @dataclass
@@ -199,6 +210,8 @@ def validate_scenario(scenario: Scenario) -> Scenario:
     if noisy:
         _require(p.sample_period_s > 0, "pose_sensor.sample_period_s",
                  "must be > 0 when noise or drops are on")
+    _require(s.initial.velocity_rule in INITIAL_VELOCITY_RULES, "initial.velocity_rule",
+             f"unknown value '{s.initial.velocity_rule}', expected one of {INITIAL_VELOCITY_RULES}")
     c = s.controller
     _require(c.mode in CONTROLLER_MODES, "controller.mode",
              f"unknown value '{c.mode}', expected one of {CONTROLLER_MODES}")
@@ -220,12 +233,23 @@ def validate_scenario(scenario: Scenario) -> Scenario:
     _require(0 < c.swing_knee_unload_fraction <= 1, "controller.swing_knee_unload_fraction",
              "must be in (0, 1]")
     _require(0 < c.sole_torque_fraction <= 1, "controller.sole_torque_fraction", "must be in (0, 1]")
+    _require(c.sole_toe_torque_fraction >= 0, "controller.sole_toe_torque_fraction",
+             "must be >= 0 (0: the same as sole_torque_fraction)")
+    _require(c.sole_torque_load in SOLE_TORQUE_LOADS, "controller.sole_torque_load",
+             f"unknown value '{c.sole_torque_load}', expected one of {SOLE_TORQUE_LOADS}")
     _require(c.exchange_min_advance_m >= 0, "controller.exchange_min_advance_m", "must be >= 0")
     _require(c.swing_knee_extend_reference in SWING_KNEE_EXTEND_REFERENCES,
              "controller.swing_knee_extend_reference",
              f"unknown value '{c.swing_knee_extend_reference}', expected one of "
              f"{SWING_KNEE_EXTEND_REFERENCES}")
     _require(c.swing_ankle_kp >= 0, "controller.swing_ankle_kp", "must be >= 0")
+    if c.mode == "augmented" and c.swing_foot_trajectory:
+        _require(c.trunk_upright and c.swing_knee_pd, "controller.swing_foot_trajectory",
+                 "needs controller.trunk_upright and controller.swing_knee_pd (their hip and "
+                 "knee PDs)")
+    _require(c.swing_foot_duration_s > 0, "controller.swing_foot_duration_s", "must be > 0")
+    _require(c.swing_foot_clearance_m >= 0, "controller.swing_foot_clearance_m", "must be >= 0")
+
     _require(c.swing_ankle_max_nm >= 0, "controller.swing_ankle_max_nm", "must be >= 0")
     _require(c.trunk_kp >= 0, "controller.trunk_kp", "must be >= 0")
     _require(c.trunk_kd >= 0, "controller.trunk_kd", "must be >= 0")

@@ -24,7 +24,8 @@ from pydrake.geometry import Box, MeshcatVisualizer, MeshcatVisualizerParams, Ro
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.plant import (
     AddMultibodyPlant, MultibodyPlantConfig)
-from pydrake.multibody.tree import PdControllerGains, SpatialInertia, UnitInertia
+from pydrake.multibody.tree import (
+    JacobianWrtVariable, PdControllerGains, SpatialInertia, UnitInertia)
 from pydrake.systems.framework import DiagramBuilder, EventStatus
 from pydrake.systems.primitives import LogVectorOutput
 
@@ -94,8 +95,42 @@ def _initial_state(plant, humanoid, scenario: Scenario) -> np.ndarray:
             np.column_stack([humanoid.p_FootHeel, humanoid.p_FootToe]), plant.world_frame())
         lowest = min(lowest, float(p[2].min()))
     base_z.set_translation(context, base_z.get_translation(context) - lowest)
-    plant.GetJointByName("base_x", instance).set_translation_rate(context, init.forward_speed_mps)
+    if init.velocity_rule == "pivot_support_foot":
+        plant.SetVelocities(context, _pivot_velocities(
+            plant, context, humanoid, support, init.forward_speed_mps))
+    else:
+        plant.GetJointByName("base_x", instance).set_translation_rate(
+            context, init.forward_speed_mps)
     return plant.GetPositionsAndVelocities(context, instance)
+
+
+def _pivot_velocities(plant, context, humanoid, support: str, pelvis_speed: float) -> np.ndarray:
+    """Generalized velocities of a rigid body turning about the support ankle.
+
+    All joints are still except the support ankle, which turns back at the
+    body's pitch rate w so that the support foot is at rest (its world pitch
+    rate is base pitch + hip + knee + ankle rates = 0); the base x, z rates
+    make the support ankle point still. w is scaled so that the pelvis
+    (base_x) moves forward at pelvis_speed [m/s].
+    """
+    instance = humanoid.model_instance
+    v = np.zeros(plant.num_velocities())
+    pitch = plant.GetJointByName("base_pitch", instance).velocity_start()
+    ankle = plant.GetJointByName(f"{support}_ankle", instance).velocity_start()
+    base_xz = [plant.GetJointByName(name, instance).velocity_start()
+               for name in ("base_x", "base_z")]
+    v[pitch], v[ankle] = 1.0, -1.0
+    foot = plant.GetBodyByName(f"{support}_foot", instance)
+    J_WFo = plant.CalcJacobianTranslationalVelocity(
+        context, JacobianWrtVariable.kV, foot.body_frame(), np.zeros(3),
+        plant.world_frame(), plant.world_frame())
+    rows = [0, 2]
+    # Solve J[:, base_xz] v_xz = -J v for the x and z rows (foot origin = ankle axis).
+    v[base_xz] = np.linalg.solve(J_WFo[np.ix_(rows, base_xz)], -J_WFo[rows] @ v)
+    if abs(v[base_xz[0]]) < 1e-9:
+        raise ValueError("initial.velocity_rule 'pivot_support_foot': the pelvis is level "
+                         "with the support ankle, no pitch rate gives it a forward speed")
+    return v * (pelvis_speed / v[base_xz[0]])
 
 
 def build_walking_diagram(scenario: Scenario, *, meshcat=None):

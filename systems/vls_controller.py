@@ -50,6 +50,9 @@ in the field comments of :class:`VlsControllerConfig` and the README):
   swing knee whose foot takes weight (``swing_knee_extend_when_loaded``);
 - ``swing_ankle_level``: while the swing foot touches nothing, a stiffness
   on its ankle keeps the sole level (or toe slightly up);
+- ``swing_foot_trajectory``: the swing hip and knee PDs follow the inverse
+  kinematics of a swing-foot path from lift-off to a landing point ahead of
+  the pelvis (foot placement, optionally with Raibert's speed term);
 - ``ankle_within_sole``: the support ankle torque is clipped to what the
   sole can react (centre of pressure between heel and toe);
 - ``exchange_filter``: support toggles that are not a step forward are
@@ -78,6 +81,7 @@ DESIRED_HEAD_RULES = ("fixed", "advancing", "ahead_of_support_foot", "advancing_
 CONTROLLER_MODES = ("paper", "augmented")
 HIP_FEEDFORWARD_DIRECTIONS = ("flexion", "extension")
 SWING_KNEE_EXTEND_REFERENCES = ("support_foot", "pelvis")
+SOLE_TORQUE_LOADS = ("weight", "measured")
 
 
 @dataclass
@@ -138,6 +142,18 @@ class VlsControllerConfig:
     # reacts the ankle torque: a full body-weight ankle torque spins the foot
     # about the toe and throws the body up.
     gravity_compensation_pivoting_ankle: bool = False
+    # Compensate gravity at the support ankle (q2) while the support foot is
+    # flat. False: the support ankle gets eq. 31's torque only, flat or
+    # pivoting, and the body is an inverted pendulum about the ankle held by
+    # the head law itself: Kx h^2 = 290 * 1.45^2 ~ 610 N m/rad is just above
+    # m g h_com ~ 565 N m/rad (the issue's "290 N/m just above 220 N/m"); the
+    # heel then lifts (state II) when the head lags its target enough for the
+    # ankle torque to exceed the toe's reach. Reason for False: a gravity
+    # torque at the ankle, clipped to the sole, holds the new support foot on
+    # its heel after each exchange and makes the toe-pivot flag chatter at
+    # the end of the stance (measured: 20 % of the time in
+    # support_heel_only, II under 3 %).
+    gravity_compensation_support_ankle: bool = True
     # Also compensate the swing leg's own weight (its hip, knee, ankle terms).
     # False: the swing leg keeps its weight and swings as a pendulum under the
     # feed-forward hip torque, as a human leg does; True makes it weightless,
@@ -212,6 +228,13 @@ class VlsControllerConfig:
     # limit) instead of leaving it free. The issue's lead: the paper's robot
     # probably walks upright on nearly straight knees.
     support_knee_straight: bool = True
+    # With support_knee_straight: keep holding the support knee straight while
+    # the support foot pivots on its toe (True), or leave it free then (False:
+    # its own sampled state, as the human knee flexes in pre-swing while the
+    # toe is still on the ground). Reason for False: a straight rear leg on
+    # its toe lifts off the ground as soon as the landing leg raises the
+    # pelvis, before the landing foot has turned flat (measured).
+    support_knee_straight_on_toe: bool = True
     # Switch (augmented mode only): while the swing foot touches nothing
     # (no heel, no toe contact), a stiffness on the swing ankle, computed in
     # this system, turns the sole toward a world pitch of
@@ -234,6 +257,40 @@ class VlsControllerConfig:
     swing_ankle_kp: float = 300.0
     # Torque limit of swing_ankle_level [N·m].
     swing_ankle_max_nm: float = 20.0
+    # Switch (augmented mode only; needs trunk_upright and swing_knee_pd,
+    # whose Drake joint PDs on the hips and knees it drives): a swing-foot
+    # trajectory. From t1 (once the swing foot carries less than
+    # swing_knee_unload_fraction of the weight) until the swing foot takes
+    # that much weight again, the swing hip's and knee's desired angles are
+    # the two-link inverse kinematics of a desired ankle point that moves,
+    # over swing_foot_duration_s, from where the foot was at t1 to a landing
+    # point swing_foot_landing_ahead_m ahead of the pelvis (+
+    # swing_foot_speed_gain_s (v_pelvis - foot_placement_reference_speed_mps),
+    # Raibert's rule), blended by (1 - cos(pi s)) / 2, with a clearance
+    # swing_foot_clearance_m sin(pi s) above the standing ankle height, then
+    # swing_foot_press_m below it. Replaces the knee flexion rule of
+    # swing_knee_pd for the swing knee. Reason: with the head target far
+    # enough ahead to carry the body over the support toe, the body falls
+    # forward faster than eq. 32's open-loop 20 N m swings the leg, and the
+    # knee rule's extension throws the thigh back (measured): the step length
+    # is then set by where the foot happens to hit the ground. Foot
+    # placement decides it instead. The same hip and knee PDs (implicit in
+    # the plant) stay stable at any gain.
+    swing_foot_trajectory: bool = False
+    # Duration of the swing foot's path from t1 to the landing point [s].
+    swing_foot_duration_s: float = 0.5
+    # Landing point of the ankle ahead of the pelvis (waist origin) [m].
+    swing_foot_landing_ahead_m: float = 0.2
+    # Raibert speed gain of the landing point [m per m/s].
+    swing_foot_speed_gain_s: float = 0.0
+    # Reference pelvis speed of swing_foot_speed_gain_s [m/s] (0.597 m/s =
+    # 2.15 km/h, the paper's mean speed).
+    foot_placement_reference_speed_mps: float = 0.597
+    # Peak ankle height above its standing height during the swing [m].
+    swing_foot_clearance_m: float = 0.05
+    # Depth below the standing ankle height of the target after the swing,
+    # so that the foot is pressed onto the ground [m].
+    swing_foot_press_m: float = 0.01
     # Knee PD stiffness of swing_knee_pd [N·m/rad].
     knee_pd_kp: float = 150.0
     # Knee PD damping of swing_knee_pd [N·m·s/rad].
@@ -248,6 +305,20 @@ class VlsControllerConfig:
     ankle_within_sole: bool = False
     # Safety fraction f of ankle_within_sole, in (0, 1].
     sole_torque_fraction: float = 0.8
+    # Fraction f of ankle_within_sole on the toe side only (the upper limit,
+    # W * toe_distance * f); 0: the same as sole_torque_fraction. Reason for
+    # 1 or more: at 0.8 the support ankle can never push the body past the toe
+    # limit, so the support heel only lifts at the very end of the stance and
+    # the toe-pivot states (II, IV, VI) hardly appear (measured).
+    sole_toe_torque_fraction: float = 0.0
+    # The load W of ankle_within_sole: "weight" (the whole robot's weight)
+    # or "measured" (the normal force the ground puts on the support foot
+    # now, from gait_report's contact evidence). Reason for "measured": right
+    # after an exchange the new support foot carries only part of the weight,
+    # so a torque within the whole weight's reach rotates it about its heel:
+    # measured, it then stays on its heel ("support_heel_only") instead of
+    # rolling flat, and the old support toe leaves the ground first.
+    sole_torque_load: str = "weight"
     # Switch (augmented mode only): the controller accepts a leg exchange of
     # the gait-state system (new support side, t1) only when the new support
     # foot is at least exchange_min_advance_m ahead of the old one, i.e. a
@@ -377,6 +448,19 @@ class VlsController(LeafSystem):
             np.linalg.norm(plant.gravity_field().gravity_vector()))
         self._foot_bodies = {side: plant.GetBodyByName(f"{side}_foot", humanoid.model_instance)
                              for side in ("left", "right")}
+        # Leg joint frames (hip, knee, ankle, on their child bodies), the
+        # thigh and shank lengths (joint axis to joint axis, straight leg) and
+        # the ankle axis height above the ground with the sole flat on it.
+        self._leg_frames = {
+            side: tuple(plant.GetJointByName(f"{side}_{joint}", humanoid.model_instance)
+                        .frame_on_child() for joint in ("hip", "knee", "ankle"))
+            for side in ("left", "right")}
+        straight = plant.CreateDefaultContext()
+        p = [frame.CalcPoseInWorld(straight).translation() for frame in self._leg_frames["left"]]
+        self._leg_lengths = (float(np.linalg.norm(p[1] - p[0])),
+                             float(np.linalg.norm(p[2] - p[1])))
+        p_FootAnkle = self._leg_frames["left"][2].GetFixedPoseInBodyFrame().translation()
+        self._ankle_standing_height = float(p_FootAnkle[2] - humanoid.p_FootHeel[2])
         nu = plant.num_actuators()
         self._nu = nu
         self._actuator_row = {}
@@ -398,8 +482,9 @@ class VlsController(LeafSystem):
         self._error_state = self.DeclareDiscreteState(3)
         self._terms_state = self.DeclareDiscreteState(4)
         # [x reference of Hd (world) [m], last seen exchange count, desired x,
-        #  z, pitch, accepted support is left (0/1), accepted t1 [s]]
-        self._memory_state = self.DeclareDiscreteState(7)
+        #  z, pitch, accepted support is left (0/1), accepted t1 [s],
+        #  swing foot x at the accepted t1 [m]]
+        self._memory_state = self.DeclareDiscreteState(8)
         self.DeclareInitializationDiscreteUpdateEvent(update=self._Initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=config.control_period_s, offset_sec=0.0, update=self._Update)
@@ -413,13 +498,15 @@ class VlsController(LeafSystem):
         # here instead of at every update (the config is this system's own
         # copy and is not changed after construction).
         switches = ("gravity_compensation", "ankle_within_sole", "swing_ankle_level",
-                    "exchange_filter", "posture_pd", "trunk_upright", "swing_knee_pd")
+                    "swing_foot_trajectory", "exchange_filter",
+                    "posture_pd", "trunk_upright", "swing_knee_pd")
         # The added terms that are active (augmented mode and switch on).
         self._active_terms = frozenset(name for name in switches if config.uses(name))
         self._hip_sign = -1.0 if config.hip_feedforward_positive == "flexion" else 1.0
         # Support-ankle torque limits of ankle_within_sole [N·m].
         f = config.sole_torque_fraction * self._weight
-        self._ankle_limits = (-f * self._heel_distance, f * self._toe_distance)
+        f_toe = (config.sole_toe_torque_fraction or config.sole_torque_fraction) * self._weight
+        self._ankle_limits = (-f * self._heel_distance, f_toe * self._toe_distance)
         # Rotation of Sigma_Hd in the world (its pitch is a fixed world value).
         self._R_WHd = RotationMatrix.MakeYRotation(config.desired_head_pitch_rad)
         # Actuator rows per side and joint; all actuator rows and the indices
@@ -509,7 +596,8 @@ class VlsController(LeafSystem):
             x_ref = self._head_position()[0] + c.desired_head_lead_m
         memory = np.array([x_ref, float(report.exchange_count), x_ref,
                            c.desired_head_height_m, c.desired_head_pitch_rad,
-                           1.0 if report.support_side == "left" else 0.0, report.t1])
+                           1.0 if report.support_side == "left" else 0.0, report.t1,
+                           self._ankle_xz(self._humanoid.other_side(report.support_side))[0]])
         discrete_state.get_mutable_vector(self._memory_state).SetFromVector(memory)
         if self._pd_state is not None:
             q0 = np.zeros(self._nu)
@@ -534,11 +622,13 @@ class VlsController(LeafSystem):
                 if not exchange_filter or advance >= c.exchange_min_advance_m:
                     memory[5] = 1.0 if report.support_side == "left" else 0.0
                     memory[6] = report.t1
+                    memory[7] = self._ankle_xz(accepted)[0]
                     if c.desired_head_rule in ("ahead_of_support_foot",
                                                "advancing_from_support_foot"):
                         memory[0] = self._foot_x(report.support_side) + c.desired_head_lead_m
             elif not exchange_filter:
                 memory[6] = report.t1
+                memory[7] = self._ankle_xz(self._humanoid.other_side(accepted))[0]
         self._Compute(context, discrete_state, memory, report, x)
 
     @staticmethod
@@ -588,6 +678,8 @@ class VlsController(LeafSystem):
             g_chain = self.gravity_torque(chain)
             if chain.toe_pivot and not c.gravity_compensation_pivoting_ankle:
                 g_chain[1] = 0.0  # q2, the support ankle (q1 is index 0)
+            elif not chain.toe_pivot and not c.gravity_compensation_support_ankle:
+                g_chain[0] = 0.0  # q2, the support ankle (first chain coordinate)
             if not c.gravity_compensation_swing_leg:
                 g_chain[self._swing_leg_mask(chain, swing)] = 0.0
             u_g = c.gravity_compensation_fraction * chain.actuation_from_chain(g_chain)
@@ -597,6 +689,10 @@ class VlsController(LeafSystem):
         if "ankle_within_sole" in active:
             row = self._rows[support, "ankle"]
             low, high = self._ankle_limits
+            if c.sole_torque_load == "measured":
+                evidence = report.evidence.get(support) if report.evidence else None
+                load = max(evidence.normal_force, 0.0) if evidence is not None else 0.0
+                low, high = low * load / self._weight, high * load / self._weight
             u[row] = float(clip_scalar(u[row], low, high))
 
         if "swing_ankle_level" in active:
@@ -613,7 +709,9 @@ class VlsController(LeafSystem):
             q0 = discrete_state.get_vector(self._q0_state).get_value()
             discrete_state.get_mutable_vector(self._pd_state).SetFromVector(
                 self.pd_desired_state(support, q0, t, t1,
-                                      report.evidence[swing].normal_force, x=x))
+                                      report.evidence[swing].normal_force, x=x,
+                                      swing_start_x=float(memory[7]),
+                                      support_toe_pivot=toe_pivot))
 
         discrete_state.get_mutable_vector(self._actuation_state).SetFromVector(u)
         discrete_state.get_mutable_vector(self._error_state).SetFromVector(dpsi)
@@ -621,6 +719,73 @@ class VlsController(LeafSystem):
             [tau_h_norm, tau_t5, tau_w11, tau_g_norm])
         memory[2:5] = [x_d, c.desired_head_height_m, c.desired_head_pitch_rad]
         discrete_state.get_mutable_vector(self._memory_state).SetFromVector(memory)
+
+    def _ankle_xz(self, side: str) -> np.ndarray:
+        """World (x, z) of a leg's ankle axis (scratch context) [m]."""
+        p = self._leg_frames[side][2].CalcPoseInWorld(self._plant_context).translation()
+        return np.array([p[0], p[2]])
+
+    def swing_foot_target(self, elapsed: float, start_x: float, pelvis_x: float,
+                          pelvis_speed: float) -> np.ndarray:
+        """Desired world (x, z) of the swing ankle, elapsed [s] after t1 (swing_foot_trajectory)."""
+        c = self._config
+        landing_x = pelvis_x + c.swing_foot_landing_ahead_m + c.swing_foot_speed_gain_s * (
+            pelvis_speed - c.foot_placement_reference_speed_mps)
+        phase = elapsed / c.swing_foot_duration_s
+        if phase >= 1.0:
+            return np.array([landing_x, self._ankle_standing_height - c.swing_foot_press_m])
+        phase = max(phase, 0.0)
+        blend = 0.5 * (1.0 - math.cos(math.pi * phase))
+        return np.array([start_x + blend * (landing_x - start_x),
+                         self._ankle_standing_height
+                         + c.swing_foot_clearance_m * math.sin(math.pi * phase)])
+
+    def leg_inverse_kinematics(self, p_hip_xz: np.ndarray, p_ankle_xz: np.ndarray,
+                               pelvis_pitch: float) -> tuple[float, float]:
+        """(hip, knee) angles [rad] that put the ankle at p_ankle_xz (2-link, sagittal).
+
+        The knee flexes backward (positive); an unreachable point is met with
+        the leg straight toward it.
+        """
+        d = p_ankle_xz - p_hip_xz
+        l1, l2 = self._leg_lengths
+        r = min(max(math.hypot(d[0], d[1]), abs(l1 - l2) + 1e-6), (l1 + l2) * (1.0 - 1e-9))
+        knee = math.acos(clip_scalar((r * r - l1 * l1 - l2 * l2) / (2.0 * l1 * l2), -1.0, 1.0))
+        # Forward angle of the hip-ankle line, plus the thigh's angle ahead of it.
+        thigh_forward = math.atan2(d[0], -d[1]) + math.atan2(l2 * math.sin(knee),
+                                                              l1 + l2 * math.cos(knee))
+        # Thigh world pitch = pelvis pitch + hip angle = -thigh_forward.
+        return -thigh_forward - pelvis_pitch, knee
+
+    def swing_foot_joint_targets(self, swing: str, elapsed: float,
+                                 start_x: float | None = None) -> np.ndarray:
+        """[hip, knee, hip rate, knee rate] that follow the swing-foot path [rad, rad/s].
+
+        The rates are the finite-difference (1 ms) derivative of the inverse
+        kinematics along the path, with the pelvis moving at its current
+        velocity, so that the PD's damping does not brake the swing.
+        """
+        if start_x is None:
+            start_x = float(self._ankle_xz(swing)[0])
+        X_WP = self._plant.EvalBodyPoseInWorld(self._plant_context, self._waist_body)
+        V_WP = self._plant.EvalBodySpatialVelocityInWorld(self._plant_context, self._waist_body)
+        R = X_WP.rotation().matrix()
+        pitch = float(np.arctan2(R[0, 2], R[0, 0]))
+        pitch_rate = float(V_WP.rotational()[1])
+        pelvis_x = float(X_WP.translation()[0])
+        pelvis_speed = float(V_WP.translational()[0])
+        p = self._leg_frames[swing][0].CalcPoseInWorld(self._plant_context).translation()
+        p_hip = np.array([p[0], p[2]])
+        v_hip = self._leg_frames[swing][0].CalcSpatialVelocityInWorld(
+            self._plant_context).translational()[[0, 2]]
+        now = self.leg_inverse_kinematics(
+            p_hip, self.swing_foot_target(elapsed, start_x, pelvis_x, pelvis_speed), pitch)
+        dt = 1e-3
+        later = self.leg_inverse_kinematics(
+            p_hip + dt * v_hip,
+            self.swing_foot_target(elapsed + dt, start_x, pelvis_x + dt * pelvis_speed,
+                                   pelvis_speed), pitch + dt * pitch_rate)
+        return np.array([now[0], now[1], (later[0] - now[0]) / dt, (later[1] - now[1]) / dt])
 
     def _swing_leg_mask(self, chain, swing: str) -> np.ndarray:
         """Boolean mask of chain.coordinate_names: the swing leg's joints ("{swing}_...")."""
@@ -633,10 +798,16 @@ class VlsController(LeafSystem):
 
     def pd_desired_state(self, support_side: str, q0, t: float = 0.0,
                          t1: float = 0.0, swing_load: float | None = None, *,
-                         x: np.ndarray | None = None) -> np.ndarray:
+                         x: np.ndarray | None = None,
+                         swing_start_x: float | None = None,
+                         support_toe_pivot: bool = False) -> np.ndarray:
         """Desired [q; v] (actuator order) for Drake's joint PD (posture_pd, trunk_upright).
 
         x: the plant state [q; v] the scratch context holds (read from it when None).
+        swing_start_x: world x of the swing ankle at t1 (swing_foot_trajectory;
+        the ankle's current x when None).
+        support_toe_pivot: the support foot pivots on its toe (see
+        support_knee_straight_on_toe).
         """
         c = self._config
         active = self._active_terms
@@ -652,7 +823,8 @@ class VlsController(LeafSystem):
             self._hold_sampled_state(desired, x, "hip")
         if "swing_knee_pd" in active:
             self._hold_sampled_state(desired, x, "knee")
-            if c.support_knee_straight:
+            if c.support_knee_straight and (c.support_knee_straight_on_toe
+                                            or not support_toe_pivot):
                 row = self._rows[support_side, "knee"]
                 desired[row] = 0.0
                 desired[nu + row] = 0.0
@@ -676,6 +848,16 @@ class VlsController(LeafSystem):
                     and load >= c.swing_knee_unload_fraction * self._weight):
                 desired[row] = 0.0
                 desired[nu + row] = 0.0
+        if "swing_foot_trajectory" in active:
+            swing = "left" if support_side == "right" else "right"
+            load = swing_load if swing_load is not None else 0.0
+            if load < c.swing_knee_unload_fraction * self._weight:
+                hip, knee, hip_rate, knee_rate = self.swing_foot_joint_targets(
+                    swing, t - t1, swing_start_x)
+                for joint, angle, rate in (("hip", hip, hip_rate), ("knee", knee, knee_rate)):
+                    row = self._rows[swing, joint]
+                    desired[row] = angle
+                    desired[nu + row] = rate
         if "trunk_upright" in active:
             X_WP = self._plant.EvalBodyPoseInWorld(self._plant_context, self._waist_body)
             R = X_WP.rotation().matrix()
@@ -708,5 +890,6 @@ class VlsController(LeafSystem):
 
 __all__ = [
     "VlsController", "VlsControllerConfig", "sagittal_pose_error", "feedforward_torques",
-    "rotation_vector", "PAPER_PATTERN", "HIP_FEEDFORWARD_DIRECTIONS", "SWING_KNEE_EXTEND_REFERENCES", "DESIRED_HEAD_RULES", "CONTROLLER_MODES",
+    "rotation_vector", "PAPER_PATTERN", "HIP_FEEDFORWARD_DIRECTIONS", "SWING_KNEE_EXTEND_REFERENCES",
+    "SOLE_TORQUE_LOADS", "DESIRED_HEAD_RULES", "CONTROLLER_MODES",
 ]

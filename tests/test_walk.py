@@ -15,18 +15,28 @@ from diagrams.walk_cli import (
 from diagrams.walking import build_walking_diagram
 
 
-@pytest.fixture(scope="module")
-def short_walk():
-    """The default scenario simulated for 1.2 s (its first step)."""
-    scenario = load_scenario("default")
+def _simulate(name, duration):
+    scenario = load_scenario(name)
     diagram, handles = build_walking_diagram(scenario)
     simulator = Simulator(diagram)
     root = simulator.get_mutable_context()
     handles.set_initial_state(root)
     simulator.Initialize()
-    simulator.AdvanceTo(1.2)
-    logs = {name: logger.FindLog(root) for name, logger in handles.loggers.items()}
+    simulator.AdvanceTo(duration)
+    logs = {key: logger.FindLog(root) for key, logger in handles.loggers.items()}
     return scenario, diagram, handles, root, logs
+
+
+@pytest.fixture(scope="module")
+def short_walk():
+    """The default scenario simulated for 1.2 s (its first step)."""
+    return _simulate("default", 1.2)
+
+
+@pytest.fixture(scope="module")
+def short_steps_walk():
+    """The previous default (no swing-foot path) for 1.2 s."""
+    return _simulate("short_steps", 1.2)
 
 
 def test_diagram_is_named_and_wired(short_walk):
@@ -91,11 +101,13 @@ def test_first_step_is_taken(short_walk):
     assert plant.EvalBodyPoseInWorld(scratch, plant.GetBodyByName("head")).translation()[2] > 1.2
 
 
-def test_swing_sole_is_held_toward_its_pitch_in_the_air(short_walk):
+def test_swing_sole_is_held_toward_its_pitch_in_the_air(short_steps_walk):
     """swing_ankle_level in the loop: during the first swing, once the foot is clearly in
     the air, the sole's world pitch is near -swing_foot_toe_up_rad (the ankle damping alone
-    would keep it at its lift-off angle, pitched with the knee)."""
-    scenario, _, handles, _, logs = short_walk
+    would keep it at its lift-off angle, pitched with the knee). Checked on short_steps,
+    whose slow swing stays within the term's torque limit; in the default's faster swing
+    the term saturates and the sole pitches up to ~0.14 rad toe-up (README)."""
+    scenario, _, handles, _, logs = short_steps_walk
     c = scenario.controller
     assert c.uses("swing_ankle_level") and c.swing_foot_toe_up_rad > 0
     plant = handles.plant
@@ -221,13 +233,17 @@ def _walk(name, duration_s):
 def test_paper_law_alone_falls_and_the_augmented_law_walks():
     """The README's two headline facts, as physics: eq. 30-33 alone falls
     within 2 s (the pelvis sinks below its threshold); the default scenario
-    walks 6 s without falling, forward, with steps of about the measured
-    0.15 m."""
+    walks 6 s without falling, forward, with steps within 15 % of the
+    paper's 0.43 m (measured: 0.31-0.44 m, mean 0.385 m, 2.11 km/h); the
+    previous default, without the swing-foot path, takes its 0.15 m steps."""
     code, paper = _walk("paper_exact", 3.0)
     assert code == 0 and paper["fell"] and paper["fell_at_s"] < 2.0, paper["fall_reason"]
     code, default = _walk("high_gain", 6.0)
     assert code == 0 and not default["fell"]
-    assert default["steps"] >= 10
-    after_start = default["step_lengths_m"][3:]
-    assert min(after_start) > 0.05 and 0.10 < np.mean(after_start) < 0.20
-    assert 0.5 < default["mean_speed_kmh"] < 2.0
+    assert default["steps"] >= 8
+    steps = default["step_lengths_m"]
+    assert min(steps) > 0.25 and abs(np.mean(steps) / 0.43 - 1.0) < 0.15
+    assert abs(default["mean_speed_kmh"] / 2.15 - 1.0) < 0.15
+    code, short = _walk("short_steps", 6.0)
+    assert code == 0 and not short["fell"] and short["steps"] >= 10
+    assert 0.10 < np.mean(short["step_lengths_m"][3:]) < 0.20

@@ -1,4 +1,4 @@
-# The paper's middle gain, Kp = diag[20, 290, 950], with this project's added
+# The paper's middle gain, Kp = diag[20, 290, 950.0], with this project's added
 # terms, each behind its own switch and documented (reason, measurement) in
 # systems/vls_controller.py; what each one changes is in the README. The
 # high, middle and low gain scenarios have the same switches and values and
@@ -8,29 +8,33 @@
 #   posture_pd            Drake implicit joint PD: trunk, arms, neck held
 #   trunk_upright         Drake implicit PD on the support hip: pelvis upright
 #   exchange_filter       (off: measured to change nothing here)
-#   ankle_within_sole     support ankle torque clipped to the sole's reach
-#   swing_knee_pd         Drake implicit knee PD: swing knee flexed 0.59 rad
-#                         after t1 (once unloaded) until the swing foot is
-#                         0.087 m ahead of the support foot (mid-swing) or
-#                         0.593 s have passed, then extended; a swing foot
-#                         that takes weight gets its knee extended; support
-#                         knee straight
-#   swing_ankle_level     the swing sole is turned toward 0.055 rad toe-up
-#                         while the swing foot touches nothing (the law gives
-#                         the swing ankle no torque)
-# The desired head frame is re-placed at each leg exchange 0.075 m ahead of
-# the new support foot (rule "ahead_of_support_foot"), at 1.48 m; the pelvis
-# is held 0.042 rad forward. The run starts in the step stance right after an
-# exchange (right foot ahead = support, left behind), the pelvis pushed
-# forward at 0.504 m/s. These free values (head lead and height, pelvis
-# pitch, knee flexion, timing and mid-swing distance, sole toe-up, initial
-# speed) are sample s2_1 of a small random search (docs/walking_study.md:
-# criterion "walks 30 s at 1 ms with >= 30 steps", ranked by the distance to
-# the paper's step length, speed and cycle, checked at 0.5 ms); they are not
-# rounded, because the walk is sensitive to them (toe-up 0.02 instead of
-# 0.055: it stops after 13 steps). The earlier default (lead 0.07, height
-# 1.47, pelvis 0.08, knee 0.7 rad for 0.55 s, no mid-swing rule, no
-# swing-ankle term, 0.6 m/s) walks too, with shorter steps (README).
+#   ankle_within_sole     support ankle torque clipped to the sole's reach:
+#                         COP within 80 % of the heel distance, 100 % of the
+#                         toe distance, times the robot's weight
+#   swing_knee_pd         Drake implicit knee PD (kp 309, kd 10): support knee
+#                         straight; a swing foot that takes weight gets its
+#                         knee extended
+#   swing_foot_trajectory the swing hip's and knee's PD targets follow the
+#                         inverse kinematics of a swing-foot path: from where
+#                         the foot was at t1 to 0.196 m ahead of the pelvis
+#                         (+ 0.04 s x (pelvis speed - 0.597 m/s)) in 0.442 s,
+#                         5.7 cm clearance (foot placement)
+#   swing_ankle_level     the swing sole is turned toward 0.027 rad toe-up
+#                         (torque up to 39 N m) while the swing foot touches
+#                         nothing (the law gives the swing ankle no torque)
+# The desired head frame is re-placed at each leg exchange 0.042 m ahead of
+# the new support foot and then advances at 0.691 m/s (rule
+# "advancing_from_support_foot"), at 1.452 m; the pelvis is held 0.026 rad
+# forward. The run starts in the step stance right after an exchange (right
+# foot ahead = support, left behind), the body turning about the support
+# ankle with the pelvis at 0.411 m/s (initial.velocity_rule
+# "pivot_support_foot": the support foot at rest). These free values are
+# sample s2_18 of the third study's random search (docs/walking_study.md:
+# criterion "walks 30 s at 1 ms", ranked by the distance to the paper's step
+# length, speed and cycle plus the time spent off the paper's cycle; checked
+# at 0.5 ms and at the three gains); they are not rounded, because the walk
+# is sensitive to them. short_steps.yaml is the previous default (0.146 m
+# steps, no swing-foot path).
 name: middle_gain
 description: "augmented VLS, Kp = diag[20, 290, 950]"
 controller:
@@ -40,16 +44,21 @@ controller:
   waist_feedforward_amplitude_nm: 50.0
   feedforward_period_s: 1.85
   hip_feedforward_positive: flexion
-  desired_head_rule: ahead_of_support_foot
-  desired_head_lead_m: 0.075
-  desired_head_height_m: 1.48
-  trunk_pitch_rad: 0.042
+  desired_head_rule: advancing_from_support_foot
+  desired_head_lead_m: 0.042
+  desired_head_speed_mps: 0.691
+  desired_head_height_m: 1.452
+  trunk_pitch_rad: 0.026
   gravity_compensation: true
   posture_pd: true
   trunk_upright: true
   exchange_filter: false
   ankle_within_sole: true
+  sole_torque_fraction: 0.8
+  sole_toe_torque_fraction: 1.0
   swing_knee_pd: true
+  knee_pd_kp: 308.817
+  knee_pd_kd: 10.0
   support_knee_straight: true
   swing_knee_extend: true
   swing_knee_flexion_rad: 0.59
@@ -58,8 +67,15 @@ controller:
   swing_knee_extend_reference: support_foot
   swing_knee_extend_ahead_m: 0.087
   swing_knee_extend_when_loaded: true
+  swing_foot_trajectory: true
+  swing_foot_duration_s: 0.442
+  swing_foot_landing_ahead_m: 0.196
+  swing_foot_speed_gain_s: 0.04
+  swing_foot_clearance_m: 0.057
   swing_ankle_level: true
-  swing_foot_toe_up_rad: 0.055
+  swing_foot_toe_up_rad: 0.027
+  swing_ankle_max_nm: 39.076
 initial:
   stance_half_angle_rad: -0.2
-  forward_speed_mps: 0.504
+  forward_speed_mps: 0.411
+  velocity_rule: pivot_support_foot

@@ -1,9 +1,10 @@
 # The paper's law and nothing else: tau = J_h^T Kp dpsi + tau_t5 + tau_w11
 # (eq. 30-33) with Kp = diag[20, 290, 1100] (the paper's high gain), A5 = 20,
 # A11 = 50, T = 1.85, 3 ms zero-order hold. Mode "paper" ignores every added
-# term's switch. Same desired-head rule (lead 0.075 m ahead of the support
-# foot, height 1.48 m) and initial step stance and push (0.504 m/s) as
-# default.
+# term's switch. Same desired-head rule (re-placed 0.042 m ahead of the
+# support foot at each exchange, then advancing at 0.691 m/s, height
+# 1.452 m) and the same initial step stance and velocity (the body turning
+# about the support ankle, pelvis at 0.411 m/s) as default.
 name: paper_exact
 description: "eq. 30-33 only, Kp = diag[20, 290, 1100]"
 controller:
@@ -13,9 +14,11 @@ controller:
   waist_feedforward_amplitude_nm: 50.0
   feedforward_period_s: 1.85
   hip_feedforward_positive: flexion
-  desired_head_rule: ahead_of_support_foot
-  desired_head_lead_m: 0.075
-  desired_head_height_m: 1.48
+  desired_head_rule: advancing_from_support_foot
+  desired_head_lead_m: 0.042
+  desired_head_speed_mps: 0.691
+  desired_head_height_m: 1.452
 initial:
   stance_half_angle_rad: -0.2
-  forward_speed_mps: 0.504
+  forward_speed_mps: 0.411
+  velocity_rule: pivot_support_foot

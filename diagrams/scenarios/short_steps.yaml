@@ -1,0 +1,69 @@
+# The previous default (second study, sample s2_1), kept for comparison:
+# the knee flexion rule without the swing-foot path, the head re-placed
+# 0.075 m ahead of the support foot and held, the initial push on the pelvis
+# only. Walks 30 s with 0.146 m steps at 1.15 km/h (README).
+# The paper's high gain, Kp = diag[20, 290, 1100], with this project's added
+# terms, each behind its own switch and documented (reason, measurement) in
+# systems/vls_controller.py; what each one changes is in the README. The
+# high, middle and low gain scenarios have the same switches and values and
+# differ only in Kp[2].
+#   gravity_compensation  support-rooted chain gravity (not the swing leg,
+#                         not the pivoting ankle)
+#   posture_pd            Drake implicit joint PD: trunk, arms, neck held
+#   trunk_upright         Drake implicit PD on the support hip: pelvis upright
+#   exchange_filter       (off: measured to change nothing here)
+#   ankle_within_sole     support ankle torque clipped to the sole's reach
+#   swing_knee_pd         Drake implicit knee PD: swing knee flexed 0.59 rad
+#                         after t1 (once unloaded) until the swing foot is
+#                         0.087 m ahead of the support foot (mid-swing) or
+#                         0.593 s have passed, then extended; a swing foot
+#                         that takes weight gets its knee extended; support
+#                         knee straight
+#   swing_ankle_level     the swing sole is turned toward 0.055 rad toe-up
+#                         while the swing foot touches nothing (the law gives
+#                         the swing ankle no torque)
+# The desired head frame is re-placed at each leg exchange 0.075 m ahead of
+# the new support foot (rule "ahead_of_support_foot"), at 1.48 m; the pelvis
+# is held 0.042 rad forward. The run starts in the step stance right after an
+# exchange (right foot ahead = support, left behind), the pelvis pushed
+# forward at 0.504 m/s. These free values (head lead and height, pelvis
+# pitch, knee flexion, timing and mid-swing distance, sole toe-up, initial
+# speed) are sample s2_1 of a small random search (docs/walking_study.md:
+# criterion "walks 30 s at 1 ms with >= 30 steps", ranked by the distance to
+# the paper's step length, speed and cycle, checked at 0.5 ms); they are not
+# rounded, because the walk is sensitive to them (toe-up 0.02 instead of
+# 0.055: it stops after 13 steps). The earlier default (lead 0.07, height
+# 1.47, pelvis 0.08, knee 0.7 rad for 0.55 s, no mid-swing rule, no
+# swing-ankle term, 0.6 m/s) walks too, with shorter steps (README).
+name: short_steps
+description: "the previous default: augmented VLS without the swing-foot path, 0.146 m steps"
+controller:
+  mode: augmented
+  kp: [20.0, 290.0, 1100.0]
+  hip_feedforward_amplitude_nm: 20.0
+  waist_feedforward_amplitude_nm: 50.0
+  feedforward_period_s: 1.85
+  hip_feedforward_positive: flexion
+  desired_head_rule: ahead_of_support_foot
+  desired_head_lead_m: 0.075
+  desired_head_height_m: 1.48
+  trunk_pitch_rad: 0.042
+  gravity_compensation: true
+  posture_pd: true
+  trunk_upright: true
+  exchange_filter: false
+  ankle_within_sole: true
+  swing_knee_pd: true
+  support_knee_straight: true
+  swing_knee_extend: true
+  swing_knee_flexion_rad: 0.59
+  swing_knee_duration_s: 0.593
+  swing_knee_extend_at_mid_swing: true
+  swing_knee_extend_reference: support_foot
+  swing_knee_extend_ahead_m: 0.087
+  swing_knee_extend_when_loaded: true
+  swing_ankle_level: true
+  swing_foot_toe_up_rad: 0.055
+initial:
+  stance_half_angle_rad: -0.2
+  forward_speed_mps: 0.504

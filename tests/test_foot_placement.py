@@ -1,0 +1,294 @@
+"""Foot placement and sole terms of the VLS controller, and the pivoting initial velocity.
+
+swing_foot_trajectory: the swing hip and knee PD targets are checked by
+forward kinematics of the plant itself (the ankle lands where the path says),
+the path against its closed form; the sole limits of ankle_within_sole
+against the sole's geometry and the load; the pivoting initial state
+against rigid-body kinematics about the support ankle.
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import MultibodyPlant
+
+from diagrams.scenario import ScenarioError, load_scenario, validate_scenario
+from diagrams.walking import build_walking_diagram
+from models.humanoid import add_humanoid, standing_positions
+from systems.gait_state import FootEvidence, GaitStateParams, initial_report
+from systems.support_rooted import SupportRootedDynamics
+from systems.vls_controller import VlsController, VlsControllerConfig
+
+X_WR = RigidTransform([6.0, 0.0, 1.55])
+
+
+@pytest.fixture(scope="module")
+def model():
+    plant = MultibodyPlant(time_step=1e-3)
+    humanoid = add_humanoid(plant)
+    plant.Finalize()
+    return plant, humanoid, SupportRootedDynamics(plant, humanoid)
+
+
+def _stance(plant, humanoid, velocities=None):
+    """Right leg straight under the body (support), left leg behind with its knee bent."""
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, standing_positions(plant, humanoid, knee=0.0))
+    for name, angle in (("left_hip", 0.25), ("left_knee", 0.3), ("base_pitch", 0.05)):
+        plant.GetJointByName(name).set_angle(context, angle)
+    # Pelvis 6 cm lower than on straight legs, so that the path is in reach.
+    base_z = plant.GetJointByName("base_z")
+    base_z.set_translation(context, base_z.get_translation(context) - 0.06)
+    if velocities is not None:
+        plant.SetVelocities(context, velocities)
+    return context
+
+
+def _evaluate(model, config, context, t, *, t1=0.0, swing_load=0.0):
+    plant, humanoid, support_rooted = model
+    report = dataclasses.replace(
+        initial_report(GaitStateParams(initial_support_side="right")),
+        support_side="right", swing_side="left", t1=t1,
+        evidence={"left": FootEvidence(heel_contact=swing_load > 0, normal_force=swing_load),
+                  "right": FootEvidence(heel_contact=True, toe_contact=True, normal_force=600.0)})
+    controller = VlsController(plant=plant, humanoid=humanoid, support_rooted=support_rooted,
+                               config=config, X_WR=X_WR, gait_report_model=report)
+    c = controller.CreateDefaultContext()
+    X_HR = plant.EvalBodyPoseInWorld(context, plant.GetBodyByName("head")).inverse().multiply(X_WR)
+    controller.GetInputPort("X_HR").FixValue(c, AbstractValue.Make(X_HR))
+    controller.GetInputPort("gait_report").FixValue(c, AbstractValue.Make(report))
+    controller.GetInputPort("state").FixValue(c, plant.GetPositionsAndVelocities(context))
+    c.SetTime(t)
+    controller.ExecuteInitializationEvents(c)
+    return controller, c
+
+
+def _ankle_xz(plant, context, side):
+    p = plant.GetJointByName(f"{side}_ankle").frame_on_child().CalcPoseInWorld(context).translation()
+    return np.array([p[0], p[2]])
+
+
+def _standing_ankle_height(plant, humanoid):
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, standing_positions(plant, humanoid, knee=0.0))
+    foot = plant.GetBodyByName("left_foot")
+    heel = plant.CalcPointsPositions(context, foot.body_frame(),
+                                     humanoid.p_FootHeel.reshape(3, 1), plant.world_frame())
+    return float(_ankle_xz(plant, context, "left")[1] - heel[2, 0])
+
+
+TRAJECTORY = dict(mode="augmented", trunk_upright=True, swing_knee_pd=True,
+                  swing_foot_trajectory=True, swing_foot_duration_s=0.4,
+                  swing_foot_landing_ahead_m=0.2, swing_foot_speed_gain_s=0.1,
+                  foot_placement_reference_speed_mps=0.5, swing_foot_clearance_m=0.06,
+                  swing_foot_press_m=0.01)
+
+
+@pytest.mark.parametrize("elapsed", [0.1, 0.2, 0.3, 0.5])
+def test_swing_foot_targets_put_the_ankle_on_the_path(model, elapsed):
+    """Set the PD targets on the plant: its ankle is where the closed-form path says."""
+    plant, humanoid, _ = model
+    v = np.zeros(plant.num_velocities())
+    v[plant.GetJointByName("base_x").velocity_start()] = 0.7
+    context = _stance(plant, humanoid, v)
+    start = _ankle_xz(plant, context, "left")
+    config = VlsControllerConfig(**TRAJECTORY)
+    controller, c = _evaluate(model, config, context, elapsed)
+    desired = controller.GetOutputPort("pd_desired_state").Eval(c)
+
+    pelvis_x = plant.EvalBodyPoseInWorld(context, plant.GetBodyByName("waist")).translation()[0]
+    landing = pelvis_x + 0.2 + 0.1 * (0.7 - 0.5)
+    height = _standing_ankle_height(plant, humanoid)
+    s = elapsed / 0.4
+    if s >= 1.0:
+        expected = np.array([landing, height - 0.01])
+    else:
+        blend = 0.5 * (1.0 - math.cos(math.pi * s))
+        expected = np.array([start[0] + blend * (landing - start[0]),
+                             height + 0.06 * math.sin(math.pi * s)])
+    moved = _stance(plant, humanoid)
+    for joint in ("left_hip", "left_knee"):
+        plant.GetJointByName(joint).set_angle(
+            moved, desired[plant.GetJointActuatorByName(joint).input_start()])
+    np.testing.assert_allclose(_ankle_xz(plant, moved, "left"), expected, atol=1e-9)
+    # The knee bends backward (positive), inside its range.
+    assert 0.0 <= desired[plant.GetJointActuatorByName("left_knee").input_start()] < 2.0
+
+
+def test_swing_foot_rates_are_the_path_derivative(model):
+    """With the body at rest the target rates equal the finite difference of the targets."""
+    plant, humanoid, _ = model
+    context = _stance(plant, humanoid)
+    config = VlsControllerConfig(**TRAJECTORY)
+    nu = plant.num_actuators()
+    rows = [plant.GetJointActuatorByName(j).input_start() for j in ("left_hip", "left_knee")]
+    h = 1e-3
+    controller, c = _evaluate(model, config, context, 0.15)
+    at = controller.GetOutputPort("pd_desired_state").Eval(c)
+    controller, c = _evaluate(model, config, context, 0.15 + h)
+    later = controller.GetOutputPort("pd_desired_state").Eval(c)
+    rates = at[[nu + r for r in rows]]
+    np.testing.assert_allclose(rates, (later[rows] - at[rows]) / h, rtol=1e-6, atol=1e-9)
+    assert np.abs(rates).max() > 0.1  # the swing is moving at mid-path
+
+
+def test_swing_foot_trajectory_off_once_the_foot_is_loaded(model):
+    plant, humanoid, _ = model
+    context = _stance(plant, humanoid)
+    config = VlsControllerConfig(**TRAJECTORY, swing_knee_extend_when_loaded=True)
+    controller, c = _evaluate(model, config, context, 0.2, swing_load=300.0)
+    desired = controller.GetOutputPort("pd_desired_state").Eval(c)
+    # Loaded: the knee rule extends the knee; the swing hip holds its own state.
+    assert desired[plant.GetJointActuatorByName("left_knee").input_start()] == 0.0
+    assert desired[plant.GetJointActuatorByName("left_hip").input_start()] == pytest.approx(0.25)
+
+
+def test_unreachable_landing_straightens_the_leg(model):
+    plant, humanoid, _ = model
+    context = _stance(plant, humanoid)
+    config = VlsControllerConfig(**dict(TRAJECTORY, swing_foot_landing_ahead_m=1.5))
+    controller, c = _evaluate(model, config, context, 0.6)
+    desired = controller.GetOutputPort("pd_desired_state").Eval(c)
+    assert desired[plant.GetJointActuatorByName("left_knee").input_start()] == pytest.approx(
+        0.0, abs=1e-3)
+
+
+def test_pivot_initial_velocity_is_a_rigid_turn_about_the_support_ankle():
+    scenario = load_scenario("high_gain")
+    scenario.initial.velocity_rule = "pivot_support_foot"
+    scenario.initial.forward_speed_mps = 0.5
+    _, handles = build_walking_diagram(scenario)
+    plant = handles.plant
+    context = plant.CreateDefaultContext()
+    plant.SetPositionsAndVelocities(context, handles.humanoid.model_instance, handles.initial_state)
+    support = scenario.gait.initial_support_side
+    foot = plant.GetBodyByName(f"{support}_foot")
+    V_foot = plant.EvalBodySpatialVelocityInWorld(context, foot)
+    np.testing.assert_allclose(V_foot.get_coeffs(), 0.0, atol=1e-12)
+    p_ankle = plant.GetJointByName(f"{support}_ankle").frame_on_child().CalcPoseInWorld(
+        context).translation()
+    waist = plant.GetBodyByName("waist")
+    w = plant.EvalBodySpatialVelocityInWorld(context, waist).rotational()
+    assert w[1] > 0.0
+    assert plant.EvalBodySpatialVelocityInWorld(context, waist).translational()[0] == (
+        pytest.approx(0.5, abs=1e-12))
+    swing = handles.humanoid.other_side(support)
+    for name in ("waist", "head", "upper_body", "left_hand", f"{swing}_foot"):
+        body = plant.GetBodyByName(name)
+        V = plant.EvalBodySpatialVelocityInWorld(context, body)
+        p = plant.EvalBodyPoseInWorld(context, body).translation()
+        np.testing.assert_allclose(V.rotational(), w, atol=1e-12)
+        np.testing.assert_allclose(V.translational(), np.cross(w, p - p_ankle), atol=1e-12)
+
+
+@pytest.mark.parametrize("change,key", [
+    (lambda s: setattr(s.initial, "velocity_rule", "shove"), "initial.velocity_rule"),
+    (lambda s: setattr(s.controller, "trunk_upright", False), "controller.swing_foot_trajectory"),
+    (lambda s: setattr(s.controller, "swing_foot_duration_s", 0.0),
+     "controller.swing_foot_duration_s"),
+    (lambda s: setattr(s.controller, "sole_torque_load", "guess"), "controller.sole_torque_load"),
+    (lambda s: setattr(s.controller, "sole_toe_torque_fraction", -1.0),
+     "controller.sole_toe_torque_fraction"),
+])
+def test_bad_foot_placement_values_name_the_key(change, key):
+    scenario = load_scenario("high_gain")
+    scenario.controller.swing_foot_trajectory = True
+    change(scenario)
+    with pytest.raises(ScenarioError, match=key.replace(".", r"\.")):
+        validate_scenario(scenario)
+
+
+def _total_weight(plant, humanoid):
+    return plant.CalcTotalMass(plant.CreateDefaultContext(), [humanoid.model_instance]) * 9.81
+
+
+def _flat_posture(plant, humanoid):
+    """Both soles flat, straight legs, the body leaning 0.1 rad forward about the feet."""
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, standing_positions(plant, humanoid, knee=0.0))
+    for side in ("left", "right"):
+        plant.GetJointByName(f"{side}_ankle").set_angle(context, -0.1)
+    plant.GetJointByName("base_pitch").set_angle(context, 0.1)
+    return context
+
+
+@pytest.mark.parametrize("load_rule,toe_fraction,support_load", [
+    ("weight", 0.0, 600.0), ("weight", 1.3, 600.0), ("measured", 0.0, 200.0),
+    ("measured", 1.3, 50.0)])
+@pytest.mark.parametrize("pull", [+1.0, -1.0])
+def test_ankle_within_sole_limits(model, load_rule, toe_fraction, support_load, pull):
+    """The support ankle torque is clipped to -W' heel f .. W' toe f_toe (W' = weight or load)."""
+    plant, humanoid, _ = model
+    context = _flat_posture(plant, humanoid)
+    weight = _total_weight(plant, humanoid)
+    heel, toe = -humanoid.p_FootHeel[0], humanoid.p_FootToe[0]
+    # A head target far ahead (pull = +1) or behind (-1): a large ankle demand either way.
+    common = dict(mode="augmented", kp=[20.0, 5000.0, 0.0], desired_head_rule="fixed",
+                  desired_head_lead_m=pull * 0.5, sole_torque_fraction=0.8,
+                  sole_toe_torque_fraction=toe_fraction, sole_torque_load=load_rule,
+                  hip_feedforward_amplitude_nm=0.0, waist_feedforward_amplitude_nm=0.0)
+    row = plant.GetJointActuatorByName("right_ankle").input_start()
+    u = {}
+    for clip in (False, True):
+        config = VlsControllerConfig(ankle_within_sole=clip, **common)
+        controller, c = _evaluate(model, config, context, 0.0, swing_load=0.0)
+        report = controller.GetInputPort("gait_report").Eval(c)
+        report = dataclasses.replace(report, evidence={
+            "left": FootEvidence(), "right": FootEvidence(heel_contact=True, toe_contact=True,
+                                                          normal_force=support_load)})
+        controller.GetInputPort("gait_report").FixValue(c, AbstractValue.Make(report))
+        controller.ExecuteInitializationEvents(c)
+        u[clip] = controller.GetOutputPort("actuation").Eval(c)[row]
+    load = weight if load_rule == "weight" else support_load
+    low = -load * heel * 0.8
+    high = load * toe * (toe_fraction or 0.8)
+    assert abs(u[False]) > max(-low, high)  # the demand is beyond the sole's reach
+    assert u[True] == pytest.approx(np.clip(u[False], low, high), abs=1e-9)
+
+
+def test_support_ankle_gravity_switch(model):
+    """gravity_compensation_support_ankle=False removes exactly the ankle's gravity term."""
+    plant, humanoid, _ = model
+    context = _flat_posture(plant, humanoid)
+    zero = dict(mode="augmented", kp=[0.0, 0.0, 0.0], hip_feedforward_amplitude_nm=0.0,
+                waist_feedforward_amplitude_nm=0.0, gravity_compensation=True)
+    u = {}
+    for switch in (True, False):
+        config = VlsControllerConfig(gravity_compensation_support_ankle=switch, **zero)
+        controller, c = _evaluate(model, config, context, 0.0)
+        u[switch] = np.array(controller.GetOutputPort("actuation").Eval(c))
+    ref = MultibodyPlant(time_step=0.0)
+    add_humanoid(ref, weld_foot="right")
+    ref.Finalize()
+    rc = ref.CreateDefaultContext()
+    for name in humanoid.actuated_joint_names:
+        ref.GetJointByName(name).set_angle(rc, plant.GetJointByName(name).get_angle(context))
+    g_ankle = -ref.CalcGravityGeneralizedForces(rc)[ref.GetJointByName("right_ankle").velocity_start()]
+    row = plant.GetJointActuatorByName("right_ankle").input_start()
+    assert abs(g_ankle) > 10.0
+    assert u[True][row] == pytest.approx(g_ankle, abs=1e-8)
+    assert u[False][row] == pytest.approx(0.0, abs=1e-12)
+    np.testing.assert_allclose(np.delete(u[True] - u[False], row), 0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("on_toe", [True, False])
+def test_support_knee_free_on_toe(model, on_toe):
+    plant, humanoid, support_rooted = model
+    context = _stance(plant, humanoid)
+    plant.GetJointByName("right_knee").set_angle(context, 0.2)
+    config = VlsControllerConfig(mode="augmented", swing_knee_pd=True, support_knee_straight=True,
+                                 support_knee_straight_on_toe=on_toe)
+    controller, _ = _evaluate(model, config, context, 0.1)
+    row = plant.GetJointActuatorByName("right_knee").input_start()
+    x = plant.GetPositionsAndVelocities(context)
+    flat = controller.pd_desired_state("right", np.zeros(plant.num_actuators()), 0.1, 0.0, x=x,
+                                       support_toe_pivot=False)
+    toe = controller.pd_desired_state("right", np.zeros(plant.num_actuators()), 0.1, 0.0, x=x,
+                                      support_toe_pivot=True)
+    assert flat[row] == 0.0
+    assert toe[row] == (0.0 if on_toe else pytest.approx(0.2))
