@@ -233,8 +233,6 @@ def validate_scenario(scenario: Scenario) -> Scenario:
     _require(0 < c.swing_knee_unload_fraction <= 1, "controller.swing_knee_unload_fraction",
              "must be in (0, 1]")
     _require(0 < c.sole_torque_fraction <= 1, "controller.sole_torque_fraction", "must be in (0, 1]")
-    _require(c.sole_toe_torque_fraction >= 0, "controller.sole_toe_torque_fraction",
-             "must be >= 0 (0: the same as sole_torque_fraction)")
     _require(c.sole_torque_load in SOLE_TORQUE_LOADS, "controller.sole_torque_load",
              f"unknown value '{c.sole_torque_load}', expected one of {SOLE_TORQUE_LOADS}")
     _require(c.exchange_min_advance_m >= 0, "controller.exchange_min_advance_m", "must be >= 0")

@@ -305,12 +305,6 @@ class VlsControllerConfig:
     ankle_within_sole: bool = False
     # Safety fraction f of ankle_within_sole, in (0, 1].
     sole_torque_fraction: float = 0.8
-    # Fraction f of ankle_within_sole on the toe side only (the upper limit,
-    # W * toe_distance * f); 0: the same as sole_torque_fraction. Reason for
-    # 1 or more: at 0.8 the support ankle can never push the body past the toe
-    # limit, so the support heel only lifts at the very end of the stance and
-    # the toe-pivot states (II, IV, VI) hardly appear (measured).
-    sole_toe_torque_fraction: float = 0.0
     # The load W of ankle_within_sole: "weight" (the whole robot's weight)
     # or "measured" (the normal force the ground puts on the support foot
     # now, from gait_report's contact evidence). Reason for "measured": right
@@ -505,8 +499,7 @@ class VlsController(LeafSystem):
         self._hip_sign = -1.0 if config.hip_feedforward_positive == "flexion" else 1.0
         # Support-ankle torque limits of ankle_within_sole [N·m].
         f = config.sole_torque_fraction * self._weight
-        f_toe = (config.sole_toe_torque_fraction or config.sole_torque_fraction) * self._weight
-        self._ankle_limits = (-f * self._heel_distance, f_toe * self._toe_distance)
+        self._ankle_limits = (-f * self._heel_distance, f * self._toe_distance)
         # Rotation of Sigma_Hd in the world (its pitch is a fixed world value).
         self._R_WHd = RotationMatrix.MakeYRotation(config.desired_head_pitch_rad)
         # Actuator rows per side and joint; all actuator rows and the indices

@@ -192,8 +192,6 @@ def test_pivot_initial_velocity_is_a_rigid_turn_about_the_support_ankle():
     (lambda s: setattr(s.controller, "swing_foot_duration_s", 0.0),
      "controller.swing_foot_duration_s"),
     (lambda s: setattr(s.controller, "sole_torque_load", "guess"), "controller.sole_torque_load"),
-    (lambda s: setattr(s.controller, "sole_toe_torque_fraction", -1.0),
-     "controller.sole_toe_torque_fraction"),
 ])
 def test_bad_foot_placement_values_name_the_key(change, key):
     scenario = load_scenario("high_gain")
@@ -217,12 +215,11 @@ def _flat_posture(plant, humanoid):
     return context
 
 
-@pytest.mark.parametrize("load_rule,toe_fraction,support_load", [
-    ("weight", 0.0, 600.0), ("weight", 1.3, 600.0), ("measured", 0.0, 200.0),
-    ("measured", 1.3, 50.0)])
+@pytest.mark.parametrize("load_rule,support_load", [
+    ("weight", 600.0), ("measured", 200.0), ("measured", 50.0)])
 @pytest.mark.parametrize("pull", [+1.0, -1.0])
-def test_ankle_within_sole_limits(model, load_rule, toe_fraction, support_load, pull):
-    """The support ankle torque is clipped to -W' heel f .. W' toe f_toe (W' = weight or load)."""
+def test_ankle_within_sole_limits(model, load_rule, support_load, pull):
+    """The support ankle torque is clipped to -W' heel f .. W' toe f (W' = weight or load)."""
     plant, humanoid, _ = model
     context = _flat_posture(plant, humanoid)
     weight = _total_weight(plant, humanoid)
@@ -230,7 +227,7 @@ def test_ankle_within_sole_limits(model, load_rule, toe_fraction, support_load, 
     # A head target far ahead (pull = +1) or behind (-1): a large ankle demand either way.
     common = dict(mode="augmented", kp=[20.0, 5000.0, 0.0], desired_head_rule="fixed",
                   desired_head_lead_m=pull * 0.5, sole_torque_fraction=0.8,
-                  sole_toe_torque_fraction=toe_fraction, sole_torque_load=load_rule,
+                  sole_torque_load=load_rule,
                   hip_feedforward_amplitude_nm=0.0, waist_feedforward_amplitude_nm=0.0)
     row = plant.GetJointActuatorByName("right_ankle").input_start()
     u = {}
@@ -246,7 +243,7 @@ def test_ankle_within_sole_limits(model, load_rule, toe_fraction, support_load, 
         u[clip] = controller.GetOutputPort("actuation").Eval(c)[row]
     load = weight if load_rule == "weight" else support_load
     low = -load * heel * 0.8
-    high = load * toe * (toe_fraction or 0.8)
+    high = load * toe * 0.8
     assert abs(u[False]) > max(-low, high)  # the demand is beyond the sole's reach
     assert u[True] == pytest.approx(np.clip(u[False], low, high), abs=1e-9)
 

@@ -8,9 +8,7 @@
 #   posture_pd            Drake implicit joint PD: trunk, arms, neck held
 #   trunk_upright         Drake implicit PD on the support hip: pelvis upright
 #   exchange_filter       (off: measured to change nothing here)
-#   ankle_within_sole     support ankle torque clipped to the sole's reach:
-#                         COP within 80 % of the heel distance, 100 % of the
-#                         toe distance, times the robot's weight
+#   ankle_within_sole     support ankle torque clipped to the sole's reach
 #   swing_knee_pd         Drake implicit knee PD (kp 309, kd 10): support knee
 #                         straight; a swing foot that takes weight gets its
 #                         knee extended
@@ -54,8 +52,6 @@ controller:
   trunk_upright: true
   exchange_filter: false
   ankle_within_sole: true
-  sole_torque_fraction: 0.8
-  sole_toe_torque_fraction: 1.0
   swing_knee_pd: true
   knee_pd_kp: 308.817
   knee_pd_kd: 10.0
