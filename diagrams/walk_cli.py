@@ -198,15 +198,15 @@ def _figures(out: Path, data: dict, idx, n_transient: int, state_labels):
     e = data["head_error"]
     for k, name in enumerate(("pitch [rad]", "x [m]", "z [m]")):
         axes[0].plot(t, e[:, k], lw=0.8, label=name)
-    axes[0].legend(), axes[0].set_title("Head pose error dpsi (eq. 30, world axes)")
+    axes[0].legend(loc="upper right"), axes[0].set_title("Head pose error dpsi (eq. 30, world axes)")
     terms = data["torque_terms"]
     for k, name in enumerate(("|tau_h|", "tau_t5", "tau_w11", "|tau_gravity|")):
         axes[1].plot(t, terms[:, k], lw=0.8, label=name)
-    axes[1].legend(), axes[1].set_ylabel("N m"), axes[1].set_title("Torque terms")
+    axes[1].legend(loc="upper right"), axes[1].set_ylabel("N m"), axes[1].set_title("Torque terms")
     u = data["net_actuation"] if "net_actuation" in data else data["actuation"]
     for k, name in enumerate(data["actuator_names"]):
         axes[2].plot(t, u[:, k], lw=0.5, label=name)
-    axes[2].legend(fontsize=5, ncol=4), axes[2].set_ylabel("N m"), axes[2].set_xlabel("t [s]")
+    axes[2].legend(fontsize=5, ncol=4, loc="upper right"), axes[2].set_ylabel("N m"), axes[2].set_xlabel("t [s]")
     axes[2].set_title("Joint torques applied (controller + Drake joint PD)")
     fig.tight_layout(), fig.savefig(out / "head_error_torques.png", dpi=120), plt.close(fig)
 
