@@ -26,7 +26,9 @@ Choices this project makes where the paper is silent (each a parameter):
 - **The desired head pose rule** (``desired_head_rule``): "fixed" (Hd stays
   where it starts), "advancing" (Hd moves forward at a walking speed from
   t = 0), "ahead_of_support_foot" (Hd is placed a lead ahead of the support
-  foot origin at each leg exchange and held until the next). Height and pitch
+  foot origin at each leg exchange and held until the next),
+  "advancing_from_support_foot" (placed so at each exchange, then advancing
+  at a walking speed; the shipped scenarios' rule). Height and pitch
   of Hd are fixed world values; its lateral position copies the head's (the
   lateral error is not controlled).
 - The "swing hip" of eq. 32 is the hip of the swing side; a positive tau_t5
