@@ -48,6 +48,11 @@ from __future__ import annotations
 
 import numpy as np
 
+try:  # the gufunc behind np.linalg.inv (same LAPACK call, same bits)
+    from numpy.linalg._umath_linalg import inv as _inv_gufunc
+except ImportError:  # pragma: no cover - other numpy layouts
+    _inv_gufunc = None
+
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame, JacobianWrtVariable
 
@@ -63,14 +68,47 @@ TOE_PIVOT_COORDINATE = "toe_pivot"
 _ROW_INDEX = {"roll": 0, "pitch": 1, "yaw": 2, "x": 3, "y": 4, "z": 5}
 # Rows pitch, x, z of the support toe's spatial velocity (the constraints).
 _CONSTRAINT_ROWS = [1, 3, 5]
+_CONSTRAINT_ROW_ARRAY = np.array(_CONSTRAINT_ROWS)
+# Row index arrays already built, by rows tuple (see _row_index).
+_ROW_INDEX_CACHE = {}
 
 
-def _row_index(rows) -> list[int]:
+def _row_index(rows) -> np.ndarray:
+    """Indices of `rows` in a spatial velocity, as an int array.
+
+    Indexing with it gives the same (C-contiguous) copy as indexing with the
+    list of the same indices. Cached by rows when rows is a tuple.
+    """
+    if type(rows) is tuple:
+        index = _ROW_INDEX_CACHE.get(rows)
+        if index is not None:
+            return index
     try:
-        return [_ROW_INDEX[r] for r in rows]
+        index = np.array([_ROW_INDEX[r] for r in rows], dtype=np.intp)
     except KeyError as e:
         raise ValueError(f"unknown Jacobian row {e.args[0]!r}; choose from "
                          f"{tuple(_ROW_INDEX)}") from None
+    if type(rows) is tuple:
+        _ROW_INDEX_CACHE[rows] = index
+    return index
+
+
+def _inv(a: np.ndarray) -> np.ndarray:
+    """np.linalg.inv of a float64 square matrix, without its Python overhead.
+
+    Calls the gufunc np.linalg.inv calls (LAPACK gesv) on the same array, so
+    the result is the same to the bit. np.linalg.inv wraps the call in an
+    errstate that turns LAPACK's "singular" into LinAlgError; the gufunc
+    fills its result with NaN then, so a NaN result is handed to
+    np.linalg.inv itself, which raises as before (the chain's base block is
+    always invertible, see the module doc).
+    """
+    if _inv_gufunc is None:  # pragma: no cover
+        return np.linalg.inv(a)
+    ainv = _inv_gufunc(a, signature="d->d")
+    if ainv[0, 0] != ainv[0, 0]:  # NaN: singular (or NaN input)
+        return np.linalg.inv(a)
+    return ainv
 
 
 class SupportRootedChain:
@@ -177,12 +215,12 @@ class SupportRootedChain:
         index = _row_index(rows)
         dynamics = self._dynamics
         plant = dynamics._plant
-        world = plant.world_frame()
+        world = dynamics._world
         J = plant.CalcJacobianSpatialVelocity(
             dynamics._context_at(self, velocities=False),
             JacobianWrtVariable.kV, frame,
             np.asarray(p_FoFp, dtype=float).reshape(3, 1), world, world)
-        return J[index, :] @ self.T
+        return J[index] @ self.T
 
     def actuation_from_chain(self, tau_chain) -> np.ndarray:
         """Chain torques -> the humanoid's actuation vector.
@@ -298,8 +336,8 @@ class SupportRootedDynamics:
         J_toe = plant.CalcJacobianSpatialVelocity(
             context, JacobianWrtVariable.kV, foot, self._p_FootToe, world,
             world)
-        A = J_toe[_CONSTRAINT_ROWS, :]           # pitch, x, z
-        A_b_inv = np.linalg.inv(A[:, self._base_v])
+        A = J_toe[_CONSTRAINT_ROW_ARRAY]         # pitch, x, z
+        A_b_inv = _inv(A[:, self._base_v])
         A_j = A[:, v_index]
         T = T0.copy()
         T[base_block] = -A_b_inv @ A_j
