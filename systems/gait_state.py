@@ -154,7 +154,7 @@ from typing import Mapping, NamedTuple
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import ContactResults
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import LeafSystem
 
 SIDES = ("left", "right")
 
@@ -395,12 +395,23 @@ def implied_variables_and_constraints(
     C2 -> tau_n, C3 -> f_ny.
     """
     toe_pivot = support.contact_kind == "toe"
+    # The result depends on these four flags only: computed once per key, then
+    # shared (a tuple and a frozenset, immutable).
+    key = (toe_pivot, landing.in_contact, landing.flat, landing.sticking(slip_speed_epsilon))
+    result = _IMPLIED_BY_FLAGS.get(key)
+    if result is not None:
+        return result
     constraints = landing_constraints(landing, slip_speed_epsilon)
     variables = ["q1..q18" if toe_pivot else "q2..q18"]
     for constraint, multiplier in (("C1", "f_nz"), ("C2", "tau_n"), ("C3", "f_ny")):
         if constraint in constraints:
             variables.append(multiplier)
-    return tuple(variables), constraints
+    result = _IMPLIED_BY_FLAGS[key] = (tuple(variables), constraints)
+    return result
+
+
+# (support toe pivot, landing in contact, flat, sticking) -> implied_variables_and_constraints.
+_IMPLIED_BY_FLAGS: dict = {}
 
 
 def _landing_kind(landing: FootEvidence) -> str:
@@ -532,18 +543,16 @@ class _Stored:
     mutates one (nor its report's evidence dict) after it is made. Drake
     clones abstract state values (copy.deepcopy for Python objects) at every
     unrestricted update; an immutable value needs no copy, so a copy is the
-    value itself.
+    value itself. (The report's gait vector is a discrete state group of the
+    system, written by the same update.)
     """
 
     memory: GaitMemory
     report: GaitReport
-    vector: np.ndarray  # gait_vector(report), read-only
 
     @staticmethod
     def make(memory: GaitMemory, report: GaitReport) -> "_Stored":
-        vector = gait_vector(report)
-        vector.flags.writeable = False
-        return _Stored(memory=memory, report=report, vector=vector)
+        return _Stored(memory=memory, report=report)
 
     def __copy__(self):
         return self
@@ -573,7 +582,8 @@ class _FootAccumulator:
             heel_contact=self.heel_normal >= min_normal_force,
             toe_contact=self.toe_normal >= min_normal_force,
             normal_force=normal,
-            tangential_force=float(np.linalg.norm(tangential)),
+            # |tangential|, computed as np.linalg.norm does for a 1-D float array.
+            tangential_force=math.sqrt(tangential.dot(tangential)),
             slip_speed=self.weighted_slip / normal if normal > 0.0 else 0.0,
         )
 
@@ -592,8 +602,9 @@ class GaitStateSystem(LeafSystem):
         evidence in N and m/s).
       gait_vector: [state_code (STATE_CODES), support_is_left (0/1), t1 [s],
         exchange_count, toe_pivot (0/1)].
-    State: one abstract state (memory + last report + its gait vector; an
-    immutable value replaced at each update, never copied), updated by a periodic
+    State: one abstract state (memory + last report; an immutable value
+    replaced at each update, never copied) and one discrete state group (the
+    last report's gait vector, the gait_vector output), updated by a periodic
     unrestricted update every ``params.period`` seconds at
     ``t = k * period + time_step / 2`` (k >= 1; time_step = the plant's), and by
     forced unrestricted updates. With a period that is a multiple of the
@@ -620,6 +631,9 @@ class GaitStateSystem(LeafSystem):
                 self._geometry_part[geometry_id] = (side, "heel")
             for geometry_id in humanoid.toe_geometries[side]:
                 self._geometry_part[geometry_id] = (side, "toe")
+        # Heel / toe of each foot sphere, by GeometryId.get_value().
+        self._part_by_id_value = {
+            geometry_id.get_value(): part for geometry_id, (_, part) in self._geometry_part.items()}
         self._head_body = plant.GetBodyByName("head", instance)
         self._p_FootHeel = np.asarray(humanoid.p_FootHeel, dtype=float)
         self._p_FootToe = np.asarray(humanoid.p_FootToe, dtype=float)
@@ -635,15 +649,17 @@ class GaitStateSystem(LeafSystem):
             memory=GaitMemory(support_side=self._params.initial_support_side),
             report=initial_report(self._params))
         self._stored_index = self.DeclareAbstractState(AbstractValue.Make(initial))
+        # gait_vector(report) of the stored report, kept in a discrete state
+        # group written by the same updates, so that the gait_vector output is
+        # a state output port (served by Drake, no Python call per evaluation).
+        self._vector_index = self.DeclareDiscreteState(gait_vector(initial.report))
         ticket = self.abstract_state_ticket(self._stored_index)
         self._gait_report_output = self.DeclareAbstractOutputPort(
             name="gait_report",
             alloc=lambda: AbstractValue.Make(initial_report(self._params)),
             calc=self._calc_gait_report,
             prerequisites_of_calc={ticket})
-        self._gait_vector_output = self.DeclareVectorOutputPort(
-            name="gait_vector", model_value=BasicVector(len(GAIT_VECTOR_NAMES)),
-            calc=self._calc_gait_vector, prerequisites_of_calc={ticket})
+        self._gait_vector_output = self.DeclareStateOutputPort("gait_vector", self._vector_index)
         # Half a plant step after the plant's own periodic step, so that the update never shares its
         # time with a plant step (equal-time events would make it see either the old or the new
         # contact results, depending on rounding), and after the first step (the sampled contact
@@ -687,12 +703,14 @@ class GaitStateSystem(LeafSystem):
                             "GaitStateSystem reads point contact only, but a humanoid foot sphere is in "
                             "hydroelastic contact; use contact_model='point' or no hydroelastic properties "
                             "on the foot spheres")
-        feet = {side: _FootAccumulator() for side in SIDES}
+        # An accumulator per foot that has contacts (made at its first one); a
+        # foot without any is NO_CONTACT, the evidence of an empty accumulator.
+        feet = {}
         body_contacts = []
         min_force = self._params.min_normal_force
         humanoid_bodies = self._humanoid_bodies
         foot_body_side = self._foot_body_side
-        geometry_part = self._geometry_part
+        part_by_id_value = self._part_by_id_value
         for i in range(contact_results.num_point_pair_contacts()):
             info = contact_results.point_pair_contact_info(i)
             index_A, index_B = int(info.bodyA_index()), int(info.bodyB_index())
@@ -708,11 +726,11 @@ class GaitStateSystem(LeafSystem):
             f_Bc_n = float(f_Bc_W @ nhat_BA_W)
             normal_force = -f_Bc_n
             if A_is_humanoid:
-                body_index, geometry_id = index_A, pair.id_A
+                body_index = index_A
                 f_x, f_y, f_z = (-f_Bc_W).tolist()
                 f_foot_n = -f_Bc_n
             else:
-                body_index, geometry_id = index_B, pair.id_B
+                body_index = index_B
                 f_x, f_y, f_z = f_Bc_W.tolist()
                 f_foot_n = f_Bc_n
             side = foot_body_side.get(body_index)
@@ -721,10 +739,13 @@ class GaitStateSystem(LeafSystem):
                     body_contacts.append(self._plant.get_body(info.bodyA_index() if A_is_humanoid
                                                               else info.bodyB_index()).name())
                 continue
-            part = geometry_part.get(geometry_id, (side, None))[1]
+            geometry_id = pair.id_A if A_is_humanoid else pair.id_B
+            part = part_by_id_value.get(geometry_id.get_value())
             if part is None:
                 part = self._nearest_part(side, np.asarray(info.contact_point(), dtype=float))
-            accumulator = feet[side]
+            accumulator = feet.get(side)
+            if accumulator is None:
+                accumulator = feet[side] = _FootAccumulator()
             if part == "heel":
                 accumulator.heel_normal += normal_force
             else:
@@ -735,7 +756,8 @@ class GaitStateSystem(LeafSystem):
             accumulator.tangential_y += f_y - f_foot_n * n_y
             accumulator.tangential_z += f_z - f_foot_n * n_z
             accumulator.weighted_slip += max(normal_force, 0.0) * float(info.slip_speed())
-        evidence = {side: feet[side].evidence(min_force) for side in SIDES}
+        evidence = {side: feet[side].evidence(min_force) if side in feet else NO_CONTACT
+                    for side in SIDES}
         reasons = []
         if self._params.fallen_on_body_contact and body_contacts:
             reasons.append("body contact: " + ", ".join(sorted(set(body_contacts))))
@@ -760,9 +782,7 @@ class GaitStateSystem(LeafSystem):
         report, memory = classify(
             evidence, stored.memory, self._params, time=context.get_time(), fallen_reason=fallen_reason)
         state.get_mutable_abstract_state(self._stored_index).set_value(_Stored.make(memory, report))
+        state.get_mutable_discrete_state().set_value(self._vector_index, gait_vector(report))
 
     def _calc_gait_report(self, context, output):
         output.set_value(context.get_abstract_state(self._stored_index).get_value().report)
-
-    def _calc_gait_vector(self, context, output):
-        output.SetFromVector(context.get_abstract_state(self._stored_index).get_value().vector)
