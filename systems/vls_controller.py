@@ -459,12 +459,13 @@ class VlsController(LeafSystem):
             self._q0_state = self.DeclareDiscreteState(nu)
             self._pd_state = self.DeclareDiscreteState(2 * nu)
             self.DeclareStateOutputPort("pd_desired_state", self._pd_state)
+        # (x, z, pitch) of Sigma_Hd: memory[2:5], also held in its own group so
+        # that desired_head is a state output port (no Python call per output).
+        self._desired_head_state = self.DeclareDiscreteState(3)
         self._actuation_output = self.DeclareStateOutputPort("actuation", self._actuation_state)
         self._head_error_output = self.DeclareStateOutputPort("head_error", self._error_state)
         self._torque_terms_output = self.DeclareStateOutputPort("torque_terms", self._terms_state)
-        self.DeclareVectorOutputPort(
-            name="desired_head", size=3, calc=self._CalcDesiredHead,
-            prerequisites_of_calc={self.xd_ticket()})
+        self.DeclareStateOutputPort("desired_head", self._desired_head_state)
 
     # ---------------------------------------------------------------- helpers
     @property
@@ -621,6 +622,7 @@ class VlsController(LeafSystem):
             [tau_h_norm, tau_t5, tau_w11, tau_g_norm])
         memory[2:5] = [x_d, c.desired_head_height_m, c.desired_head_pitch_rad]
         discrete_state.get_mutable_vector(self._memory_state).SetFromVector(memory)
+        discrete_state.get_mutable_vector(self._desired_head_state).SetFromVector(memory[2:5])
 
     def _swing_leg_mask(self, chain, swing: str) -> np.ndarray:
         """Boolean mask of chain.coordinate_names: the swing leg's joints ("{swing}_...")."""
@@ -700,10 +702,6 @@ class VlsController(LeafSystem):
     def gravity_torque(chain) -> np.ndarray:
         """The chain torque that holds the weight: g(q) of eq. 1 = -tau_g (Drake's sign)."""
         return -np.asarray(chain.gravity, dtype=float)
-
-    def _CalcDesiredHead(self, context, output: BasicVector):
-        memory = context.get_discrete_state(self._memory_state).get_value()
-        output.SetFromVector(memory[2:5])
 
 
 __all__ = [
