@@ -66,6 +66,16 @@ class HeadPoseSensor(LeafSystem):
     earlier.
     """
 
+    # Drake asks every system for its witness functions at each simulator
+    # step, through pybind11, which looks for a Python override of the C++
+    # virtual DoGetWitnessFunctions. pydrake's LeafSystem has no Python
+    # attribute of that name, so the lookup is a failing getattr every time
+    # (about 3 us per system and step, 4 steps per 3 ms cycle). A C++
+    # (builtin) function under that name makes pybind11 record "not
+    # overridden" once and use Drake's default (no witness functions), as
+    # before. It is never called. (tests/test_walk.py checks it.)
+    DoGetWitnessFunctions = len
+
     def __init__(self, *, head_body_index, target_body_index, X_BH=None,
                  sample_period_s=0.0, latency_s=0.0, position_noise_std_m=0.0,
                  angle_noise_std_rad=0.0, drop_probability=0.0, seed=0):

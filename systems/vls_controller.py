@@ -346,6 +346,16 @@ class VlsController(LeafSystem):
     desired-head memory (x reference [m], last exchange count) used by the rule.
     """
 
+    # Drake asks every system for its witness functions at each simulator
+    # step, through pybind11, which looks for a Python override of the C++
+    # virtual DoGetWitnessFunctions. pydrake's LeafSystem has no Python
+    # attribute of that name, so the lookup is a failing getattr every time
+    # (about 3 us per system and step, 4 steps per 3 ms cycle). A C++
+    # (builtin) function under that name makes pybind11 record "not
+    # overridden" once and use Drake's default (no witness functions), as
+    # before. It is never called. (tests/test_walk.py checks it.)
+    DoGetWitnessFunctions = len
+
     def __init__(self, *, plant, humanoid, support_rooted, config: VlsControllerConfig,
                  X_WR: RigidTransform, gait_report_model, waist_body_name: str = "waist"):
         super().__init__()

@@ -48,6 +48,18 @@ def test_diagram_is_named_and_wired(short_walk):
     assert ("vls_controller", "actuation", "plant", "actuation") in connections
 
 
+def test_python_systems_skip_the_witness_override_lookup(short_walk):
+    """The project's LeafSystems carry a C++ function named DoGetWitnessFunctions
+    (pybind11 then caches "not overridden" instead of a failing getattr at each
+    simulator step); it is never called: Drake's default, no witness function."""
+    import types
+    _, diagram, handles, root, _ = short_walk
+    for system in (handles.pose_sensor, handles.gait_state, handles.controller):
+        assert isinstance(type(system).DoGetWitnessFunctions, types.BuiltinFunctionType)
+        assert system.GetWitnessFunctions(system.GetMyContextFromRoot(root)) == []
+    assert diagram.GetWitnessFunctions(root) == []
+
+
 def test_sensor_in_the_loop_sees_the_plant_head(short_walk):
     _, _, handles, root, _ = short_walk
     plant = handles.plant
