@@ -1,6 +1,6 @@
 """Real-time factor of the walking diagram against the same plant stepping alone.
 
-    python benchmarks/bench_walk.py [--duration S] [--scenario NAME]
+    python benchmarks/bench_walk.py [--duration S] [--scenario NAME] [--repeats N] [--profile]
 
 Runs, in one process and one after the other:
 
@@ -14,9 +14,23 @@ Both start from the scenario's initial state and simulate ``--duration``
 seconds (or until the walking run falls, in which case the plant-only run
 covers the same simulated time). Prints both real-time factors and their
 ratio (plant alone / whole diagram: the factor the project's systems cost).
+
+The walking run stops at a fall with vls-walk's own monitor
+(diagrams.walking.FallMonitor: head and pelvis heights every
+``fall.check_period_s``), so the diagram is timed as vls-walk runs it.
+
+The ratio is of wall times (perf_counter), measured in one run. The CPU
+time of the process (process_time) is printed beside it: on a shared
+machine it is less disturbed by other processes. ``--repeats N`` measures
+N (walk, plant) pairs in the process and prints each ratio and the range.
+``--profile`` adds the time per 3 ms control cycle of each of the project's
+systems (perf_counter around their Python callbacks, in a separate walking
+run, so that the timed runs are not slowed by it).
 """
 
 import argparse
+import collections
+import functools
 import time
 
 import numpy as np
@@ -24,37 +38,34 @@ import numpy as np
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.tree import PdControllerGains
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder, EventStatus
+from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
 from diagrams.scenario import load_scenario
-from diagrams.walking import build_walking_diagram
+from diagrams.walking import FallMonitor, build_walking_diagram
 from models.humanoid import add_ground, add_humanoid
 
 
-def _walking_rtf(scenario, duration):
+def _walking_rtf(scenario, duration, *, cpu=None):
+    """(simulated time, wall time, initial state) of the walking run.
+
+    cpu: a list to which the run's CPU time (process_time) is appended.
+    """
     diagram, handles = build_walking_diagram(scenario)
     simulator = Simulator(diagram)
     root = simulator.get_mutable_context()
     handles.set_initial_state(root)
-    plant = handles.plant
-    plant_context = plant.GetMyContextFromRoot(root)
-    waist = plant.GetBodyByName("waist")
-
-    def monitor(context):
-        if plant.EvalBodyPoseInWorld(plant_context, waist).translation()[2] < scenario.fall.min_pelvis_height_m:
-            return EventStatus.ReachedTermination(diagram, "fell")
-        return EventStatus.DidNothing()
-
-    simulator.set_monitor(monitor)
+    simulator.set_monitor(FallMonitor(diagram, handles, root, scenario.fall))
     simulator.Initialize()
-    start = time.perf_counter()
+    start, start_cpu = time.perf_counter(), time.process_time()
     simulator.AdvanceTo(duration)
     wall = time.perf_counter() - start
+    if cpu is not None:
+        cpu.append(time.process_time() - start_cpu)
     return root.get_time(), wall, handles.initial_state
 
 
-def _plant_alone_rtf(scenario, duration, initial_state):
+def _plant_alone_rtf(scenario, duration, initial_state, *, cpu=None):
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(MultibodyPlantConfig(
         time_step=scenario.plant_time_step_s,
@@ -78,32 +89,104 @@ def _plant_alone_rtf(scenario, duration, initial_state):
     root = simulator.get_mutable_context()
     plant.SetPositionsAndVelocities(plant.GetMyMutableContextFromRoot(root), initial_state)
     simulator.Initialize()
-    start = time.perf_counter()
+    start, start_cpu = time.perf_counter(), time.process_time()
     simulator.AdvanceTo(duration)
-    return duration, time.perf_counter() - start
+    wall = time.perf_counter() - start
+    if cpu is not None:
+        cpu.append(time.process_time() - start_cpu)
+    return duration, wall
+
+
+# The project's Python callbacks timed by --profile: (module, class, method, label). The
+# controller's update evaluates its X_HR and gait_report inputs, so the pose sensor's and
+# the gait state's output calculations run inside it ("of which").
+_PROFILED = (
+    ("systems.vls_controller", "VlsController", "_Update", "VLS controller update"),
+    ("systems.support_rooted", "SupportRootedDynamics", "Calc", "  of which support-rooted chain"),
+    ("systems.pose_sensor", "HeadPoseSensor", "_CalcExact", "  of which pose sensor X_HR"),
+    ("systems.pose_sensor", "HeadPoseSensor", "_CalcSampled", "  of which pose sensor X_HR"),
+    ("systems.gait_state", "GaitStateSystem", "_calc_gait_report", "  of which gait_report output"),
+    ("systems.gait_state", "GaitStateSystem", "_update", "gait-state update"),
+    ("systems.pose_sensor", "HeadPoseSensor", "_Sample", "pose sensor sample"),
+)
+
+
+def _profile(scenario, duration):
+    """Per-system time per control cycle [us] in one walking run (wrapped callbacks)."""
+    import importlib
+    total = collections.defaultdict(float)
+    saved = []
+    for module_name, class_name, method, label in _PROFILED:
+        cls = getattr(importlib.import_module(module_name), class_name)
+        original = cls.__dict__.get(method)
+        if original is None:
+            continue
+
+        def timed(*args, _f=original, _label=label, **kwargs):
+            start = time.perf_counter()
+            try:
+                return _f(*args, **kwargs)
+            finally:
+                total[_label] += time.perf_counter() - start
+
+        saved.append((cls, method, original))
+        setattr(cls, method, functools.wraps(original)(timed))
+    try:
+        sim_time, wall, _ = _walking_rtf(scenario, duration)
+    finally:
+        for cls, method, original in saved:
+            setattr(cls, method, original)
+    cycles = sim_time / scenario.controller.control_period_s
+    labels = dict.fromkeys(label for *_, label in _PROFILED if label in total)
+    return wall, cycles, {label: 1e6 * total[label] / cycles for label in labels}
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=3.0)
     parser.add_argument("--scenario", default="default")
+    parser.add_argument("--repeats", type=int, default=1,
+                        help="(walk, plant alone) pairs measured in this process")
+    parser.add_argument("--profile", action="store_true",
+                        help="also time each of the project's systems per control cycle")
     args = parser.parse_args(argv)
     scenario = load_scenario(args.scenario)
     # The walking systems only: the DRM monitor has its own benchmark
     # (benchmarks/bench_monitor.py), so it is off here even where the
     # scenario enables it (the default does, for the Meshcat ellipsoids).
     scenario.drm_monitor.enabled = False
-    sim_walk, wall_walk, x0 = _walking_rtf(scenario, args.duration)
-    sim_plant, wall_plant = _plant_alone_rtf(scenario, sim_walk, x0)
-    rtf_walk, rtf_plant = sim_walk / wall_walk, sim_plant / wall_plant
     print(f"scenario {scenario.name}, plant time step {scenario.plant_time_step_s:g} s, "
           f"controller period {scenario.controller.control_period_s:g} s")
-    print(f"whole walking diagram : {sim_walk:6.3f} s simulated in {wall_walk:6.2f} s wall, "
-          f"real-time factor {rtf_walk:5.2f}")
-    print(f"plant alone (Drake PD): {sim_plant:6.3f} s simulated in {wall_plant:6.2f} s wall, "
-          f"real-time factor {rtf_plant:5.2f}")
-    print(f"ratio plant-alone / whole diagram: {rtf_plant / rtf_walk:5.2f} "
-          f"(the project's systems cost {100 * (rtf_plant / rtf_walk - 1):.0f} % on top of the plant)")
+    ratios, cpu_ratios = [], []
+    for repeat in range(max(1, args.repeats)):
+        cpu_walk, cpu_plant = [], []
+        sim_walk, wall_walk, x0 = _walking_rtf(scenario, args.duration, cpu=cpu_walk)
+        sim_plant, wall_plant = _plant_alone_rtf(scenario, sim_walk, x0, cpu=cpu_plant)
+        rtf_walk, rtf_plant = sim_walk / wall_walk, sim_plant / wall_plant
+        if args.repeats > 1:
+            print(f"run {repeat + 1}:")
+        print(f"whole walking diagram : {sim_walk:6.3f} s simulated in {wall_walk:6.2f} s wall, "
+              f"real-time factor {rtf_walk:5.2f}")
+        print(f"plant alone (Drake PD): {sim_plant:6.3f} s simulated in {wall_plant:6.2f} s wall, "
+              f"real-time factor {rtf_plant:5.2f}")
+        print(f"ratio plant-alone / whole diagram: {rtf_plant / rtf_walk:5.2f} "
+              f"(the project's systems cost {100 * (rtf_plant / rtf_walk - 1):.0f} % on top of the plant)")
+        print(f"  same ratio in CPU time of the process: {cpu_walk[0] / cpu_plant[0]:5.2f} "
+              f"(walk {cpu_walk[0]:.2f} s, plant alone {cpu_plant[0]:.2f} s)")
+        ratios.append(rtf_plant / rtf_walk)
+        cpu_ratios.append(cpu_walk[0] / cpu_plant[0])
+    if len(ratios) > 1:
+        print(f"ratio over {len(ratios)} runs: {min(ratios):.2f} .. {max(ratios):.2f} "
+              f"(CPU time: {min(cpu_ratios):.2f} .. {max(cpu_ratios):.2f})")
+    if args.profile:
+        wall, cycles, per_cycle = _profile(scenario, args.duration)
+        print(f"per {1e3 * scenario.controller.control_period_s:g} ms control cycle "
+              f"(profiled walking run, {1e6 * wall / cycles:.0f} us per cycle in all):")
+        for label, us in per_cycle.items():
+            print(f"  {label:40s} {us:7.1f} us")
+        own = sum(us for label, us in per_cycle.items() if not label.startswith(" "))
+        print(f"  {'Python callbacks of the project, in all':40s} {own:7.1f} us "
+              f"(the rest: plant, Drake framework, loggers, monitor)")
 
 
 if __name__ == "__main__":
