@@ -533,7 +533,7 @@ class VlsController(LeafSystem):
 
     def _Update(self, context, discrete_state):
         x = self._set_plant_state(context)
-        memory = np.array(context.get_discrete_state(self._memory_state).get_value())
+        memory = context.get_discrete_state(self._memory_state).CopyToVector()
         report = self._gait_report_input.Eval(context)
         c = self._config
         exchange_filter = "exchange_filter" in self._active_terms
@@ -621,18 +621,18 @@ class VlsController(LeafSystem):
                     clip_scalar(tau, -c.swing_ankle_max_nm, c.swing_ankle_max_nm))
 
         if self._pd_state is not None:
-            q0 = discrete_state.get_vector(self._q0_state).get_value()
-            discrete_state.get_mutable_vector(self._pd_state).SetFromVector(
+            q0 = discrete_state.get_value(self._q0_state)
+            discrete_state.set_value(self._pd_state,
                 self.pd_desired_state(support, q0, t, t1,
                                       report.evidence[swing].normal_force, x=x))
 
-        discrete_state.get_mutable_vector(self._actuation_state).SetFromVector(u)
-        discrete_state.get_mutable_vector(self._error_state).SetFromVector(dpsi)
+        discrete_state.set_value(self._actuation_state, u)
+        discrete_state.set_value(self._error_state, dpsi)
         discrete_state.get_mutable_vector(self._terms_state).SetFromVector(
             [tau_h_norm, tau_t5, tau_w11, tau_g_norm])
         memory[2:5] = [x_d, c.desired_head_height_m, c.desired_head_pitch_rad]
-        discrete_state.get_mutable_vector(self._memory_state).SetFromVector(memory)
-        discrete_state.get_mutable_vector(self._desired_head_state).SetFromVector(memory[2:5])
+        discrete_state.set_value(self._memory_state, memory)
+        discrete_state.set_value(self._desired_head_state, memory[2:5])
 
     def _swing_leg_mask(self, chain, swing: str) -> np.ndarray:
         """Boolean mask of chain.coordinate_names: the swing leg's joints ("{swing}_...")."""
