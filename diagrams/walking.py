@@ -262,10 +262,14 @@ class FallMonitor:
         # Which height fell below its threshold ("" before a fall).
         self.reason = ""
 
+    # The Simulator calls the monitor after every step (4 per 3 ms control
+    # cycle) and copies the returned status: one "did nothing" serves all.
+    _DID_NOTHING = EventStatus.DidNothing()
+
     def __call__(self, context):
         t = context.get_time()
         if t < self._next_check_s:
-            return EventStatus.DidNothing()
+            return self._DID_NOTHING
         self._next_check_s = t + self._config.check_period_s
         z_head = self._plant.EvalBodyPoseInWorld(self._plant_context, self._head).translation()[2]
         z_waist = self._plant.EvalBodyPoseInWorld(self._plant_context, self._waist).translation()[2]
@@ -277,4 +281,4 @@ class FallMonitor:
         if reason:
             self.fell_at_s, self.reason = t, reason
             return EventStatus.ReachedTermination(self._diagram, reason)
-        return EventStatus.DidNothing()
+        return self._DID_NOTHING
