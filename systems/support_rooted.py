@@ -262,6 +262,14 @@ class SupportRootedDynamics:
         self._base_v = np.array([
             plant.GetJointByName(name, instance).velocity_start()
             for name in BASE_JOINT_NAMES])
+        # The same indices as a slice when they are consecutive (base_x,
+        # base_z, base_pitch are the tree's first velocities): basic indexing
+        # selects (and assigns) the same values as the index array, cheaper.
+        b0 = int(self._base_v[0])
+        self._base_index = (
+            slice(b0, b0 + len(self._base_v))
+            if np.array_equal(self._base_v, np.arange(b0, b0 + len(self._base_v)))
+            else self._base_v)
         self._scratch = plant.CreateDefaultContext()
         # The chains whose q (and whose consistent v) the scratch holds.
         self._positions_of = None
@@ -292,9 +300,12 @@ class SupportRootedDynamics:
                 T0[v_index, offset + np.arange(17)] = 1.0
                 coordinate_names = (
                     (TOE_PIVOT_COORDINATE,) if toe_pivot else ()) + names
+                base_block = (
+                    (self._base_index, slice(offset, offset + 17))
+                    if isinstance(self._base_index, slice)
+                    else np.ix_(self._base_v, offset + np.arange(17)))
                 self._layout[side, toe_pivot] = (
-                    coordinate_names, v_index, q_index, act_cols, T0,
-                    np.ix_(self._base_v, offset + np.arange(17)))
+                    coordinate_names, v_index, q_index, act_cols, T0, base_block)
 
     def _context_at(self, chain: SupportRootedChain, *, velocities: bool):
         """The scratch context at the chain's q (and consistent v if asked)."""
@@ -337,12 +348,12 @@ class SupportRootedDynamics:
             context, JacobianWrtVariable.kV, foot, self._p_FootToe, world,
             world)
         A = J_toe[_CONSTRAINT_ROW_ARRAY]         # pitch, x, z
-        A_b_inv = _inv(A[:, self._base_v])
+        A_b_inv = _inv(A[:, self._base_index])
         A_j = A[:, v_index]
         T = T0.copy()
         T[base_block] = -A_b_inv @ A_j
         if toe_pivot:
-            T[self._base_v, 0] = A_b_inv[:, 0]
+            T[self._base_index, 0] = A_b_inv[:, 0]
 
         q_chain = q_full[q_index]
         v_chain = v_full[v_index]
