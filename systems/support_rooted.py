@@ -99,9 +99,9 @@ def _inv(a: np.ndarray) -> np.ndarray:
     Calls the gufunc np.linalg.inv calls (LAPACK gesv) on the same array, so
     the result is the same to the bit. np.linalg.inv wraps the call in an
     errstate that turns LAPACK's "singular" into LinAlgError; the gufunc
-    fills its result with NaN then, so a NaN result is handed to
-    np.linalg.inv itself, which raises as before (the chain's base block is
-    always invertible, see the module doc).
+    fills its result with NaN then (numpy warns "invalid value"), so a NaN
+    result is handed to np.linalg.inv itself, which raises as before (the
+    chain's base block is always invertible, see the module doc).
     """
     if _inv_gufunc is None:  # pragma: no cover
         return np.linalg.inv(a)

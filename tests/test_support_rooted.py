@@ -217,5 +217,10 @@ def test_inverse_helper_is_numpy_inverse_to_the_bit():
         for a in (A[:, [0, 1, 2]], A[:, 0:3], np.ascontiguousarray(A[:, 0:3])):
             got = _inv(a)
             assert got.tobytes() == expected.tobytes() and got.strides == expected.strides
-    with pytest.raises(np.linalg.LinAlgError):
-        _inv(np.diag([1.0, 0.0, 1.0]))
+    import warnings
+    with warnings.catch_warnings():
+        # Singular: numpy warns "invalid value" (no errstate around the
+        # gufunc), then np.linalg.inv raises.
+        warnings.simplefilter("ignore", RuntimeWarning)
+        with pytest.raises(np.linalg.LinAlgError):
+            _inv(np.diag([1.0, 0.0, 1.0]))
