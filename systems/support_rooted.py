@@ -68,7 +68,11 @@ TOE_PIVOT_COORDINATE = "toe_pivot"
 _ROW_INDEX = {"roll": 0, "pitch": 1, "yaw": 2, "x": 3, "y": 4, "z": 5}
 # Rows pitch, x, z of the support toe's spatial velocity (the constraints).
 _CONSTRAINT_ROWS = [1, 3, 5]
-_CONSTRAINT_ROW_ARRAY = np.array(_CONSTRAINT_ROWS)
+# The same rows as a slice (a view: the base block, the joint block and the
+# pitch row taken from it are the same values, in the same layouts, as from
+# the list-indexed copy).
+_CONSTRAINT_ROW_SLICE = slice(1, 6, 2)
+assert list(range(6))[_CONSTRAINT_ROW_SLICE] == _CONSTRAINT_ROWS
 # Row index arrays already built, by rows tuple (see _row_index).
 _ROW_INDEX_CACHE = {}
 
@@ -347,7 +351,7 @@ class SupportRootedDynamics:
         J_toe = plant.CalcJacobianSpatialVelocity(
             context, JacobianWrtVariable.kV, foot, self._p_FootToe, world,
             world)
-        A = J_toe[_CONSTRAINT_ROW_ARRAY]         # pitch, x, z
+        A = J_toe[_CONSTRAINT_ROW_SLICE]         # pitch, x, z
         A_b_inv = _inv(A[:, self._base_index])
         A_j = A[:, v_index]
         T = T0.copy()
