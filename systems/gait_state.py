@@ -449,15 +449,16 @@ def classify(
     if not fallen_reason:
         support = feet[support_side]
         swing = feet[other_side(support_side)]
+        support_kind = support.contact_kind
         total_normal = support.normal_force + swing.normal_force
         swing_share = swing.normal_force / total_normal if total_normal > 0.0 else 0.0
         weight_transfer = (
-            support.contact_kind == "toe"
+            support_kind == "toe"
             and swing.flat
             and swing.sticking(eps)
             and swing_share >= params.exchange_load_share
         )
-        lost_support = support.contact_kind == "none" and swing.in_contact
+        lost_support = support_kind == "none" and swing.in_contact
         if weight_transfer or lost_support:
             support_side = other_side(support_side)
             t1 = float(time)
@@ -470,14 +471,15 @@ def classify(
     swing_side = other_side(support_side)
     support = feet[support_side]
     landing = feet[swing_side]
-    toe_pivot = support.contact_kind == "toe"
+    support_kind = support.contact_kind
+    toe_pivot = support_kind == "toe"
     variables, constraints = implied_variables_and_constraints(support, landing, eps)
 
     if fallen_reason:
         state = "fallen"
     elif not support.in_contact and not landing.in_contact:
         state = "airborne"
-    elif support.contact_kind == "heel":
+    elif support_kind == "heel":
         state = "support_heel_only"
     elif support.in_contact and not support.sticking(eps) and not landing.sticking(eps):
         state = "support_sliding"
@@ -737,7 +739,8 @@ class GaitStateSystem(LeafSystem):
             normal_force = -f_Bc_n
             if A_is_humanoid:
                 body_index = index_A
-                f_x, f_y, f_z = (-f_Bc_W).tolist()
+                f_x, f_y, f_z = f_Bc_W.tolist()
+                f_x, f_y, f_z = -f_x, -f_y, -f_z  # exact, as numpy's negation
                 f_foot_n = -f_Bc_n
             else:
                 body_index = index_B
