@@ -128,7 +128,7 @@ class HeadPoseSensor(LeafSystem):
         return self._buffer_length
 
     def _true_X_HR(self, context) -> RigidTransform:
-        poses = self._body_poses_input.Eval(context)
+        poses = self._body_poses_input.EvalAbstract(context).get_value()  # = Eval, less wrapping
         X_WB = poses[self._head_index]
         X_WR = poses[self._target_index]
         X_WH = X_WB.multiply(self._X_BH)
