@@ -48,6 +48,11 @@ from __future__ import annotations
 
 import numpy as np
 
+try:  # the gufunc behind np.linalg.inv (same LAPACK call, same bits)
+    from numpy.linalg._umath_linalg import inv as _inv_gufunc
+except ImportError:  # pragma: no cover - other numpy layouts
+    _inv_gufunc = None
+
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame, JacobianWrtVariable
 
@@ -63,14 +68,51 @@ TOE_PIVOT_COORDINATE = "toe_pivot"
 _ROW_INDEX = {"roll": 0, "pitch": 1, "yaw": 2, "x": 3, "y": 4, "z": 5}
 # Rows pitch, x, z of the support toe's spatial velocity (the constraints).
 _CONSTRAINT_ROWS = [1, 3, 5]
+# The same rows as a slice (a view: the base block, the joint block and the
+# pitch row taken from it are the same values, in the same layouts, as from
+# the list-indexed copy).
+_CONSTRAINT_ROW_SLICE = slice(1, 6, 2)
+assert list(range(6))[_CONSTRAINT_ROW_SLICE] == _CONSTRAINT_ROWS
+# Row index arrays already built, by rows tuple (see _row_index).
+_ROW_INDEX_CACHE = {}
 
 
-def _row_index(rows) -> list[int]:
+def _row_index(rows) -> np.ndarray:
+    """Indices of `rows` in a spatial velocity, as an int array.
+
+    Indexing with it gives the same (C-contiguous) copy as indexing with the
+    list of the same indices. Cached by rows when rows is a tuple.
+    """
+    if type(rows) is tuple:
+        index = _ROW_INDEX_CACHE.get(rows)
+        if index is not None:
+            return index
     try:
-        return [_ROW_INDEX[r] for r in rows]
+        index = np.array([_ROW_INDEX[r] for r in rows], dtype=np.intp)
     except KeyError as e:
         raise ValueError(f"unknown Jacobian row {e.args[0]!r}; choose from "
                          f"{tuple(_ROW_INDEX)}") from None
+    if type(rows) is tuple:
+        _ROW_INDEX_CACHE[rows] = index
+    return index
+
+
+def _inv(a: np.ndarray) -> np.ndarray:
+    """np.linalg.inv of a float64 square matrix, without its Python overhead.
+
+    Calls the gufunc np.linalg.inv calls (LAPACK gesv) on the same array, so
+    the result is the same to the bit. np.linalg.inv wraps the call in an
+    errstate that turns LAPACK's "singular" into LinAlgError; the gufunc
+    fills its result with NaN then (numpy warns "invalid value"), so a NaN
+    result is handed to np.linalg.inv itself, which raises as before (the
+    chain's base block is always invertible, see the module doc).
+    """
+    if _inv_gufunc is None:  # pragma: no cover
+        return np.linalg.inv(a)
+    ainv = _inv_gufunc(a, signature="d->d")
+    if ainv[0, 0] != ainv[0, 0]:  # NaN: singular (or NaN input)
+        return np.linalg.inv(a)
+    return ainv
 
 
 class SupportRootedChain:
@@ -177,12 +219,12 @@ class SupportRootedChain:
         index = _row_index(rows)
         dynamics = self._dynamics
         plant = dynamics._plant
-        world = plant.world_frame()
+        world = dynamics._world
         J = plant.CalcJacobianSpatialVelocity(
             dynamics._context_at(self, velocities=False),
             JacobianWrtVariable.kV, frame,
             np.asarray(p_FoFp, dtype=float).reshape(3, 1), world, world)
-        return J[index, :] @ self.T
+        return J[index] @ self.T
 
     def actuation_from_chain(self, tau_chain) -> np.ndarray:
         """Chain torques -> the humanoid's actuation vector.
@@ -224,6 +266,14 @@ class SupportRootedDynamics:
         self._base_v = np.array([
             plant.GetJointByName(name, instance).velocity_start()
             for name in BASE_JOINT_NAMES])
+        # The same indices as a slice when they are consecutive (base_x,
+        # base_z, base_pitch are the tree's first velocities): basic indexing
+        # selects (and assigns) the same values as the index array, cheaper.
+        b0 = int(self._base_v[0])
+        self._base_index = (
+            slice(b0, b0 + len(self._base_v))
+            if np.array_equal(self._base_v, np.arange(b0, b0 + len(self._base_v)))
+            else self._base_v)
         self._scratch = plant.CreateDefaultContext()
         # The chains whose q (and whose consistent v) the scratch holds.
         self._positions_of = None
@@ -254,9 +304,12 @@ class SupportRootedDynamics:
                 T0[v_index, offset + np.arange(17)] = 1.0
                 coordinate_names = (
                     (TOE_PIVOT_COORDINATE,) if toe_pivot else ()) + names
+                base_block = (
+                    (self._base_index, slice(offset, offset + 17))
+                    if isinstance(self._base_index, slice)
+                    else np.ix_(self._base_v, offset + np.arange(17)))
                 self._layout[side, toe_pivot] = (
-                    coordinate_names, v_index, q_index, act_cols, T0,
-                    np.ix_(self._base_v, offset + np.arange(17)))
+                    coordinate_names, v_index, q_index, act_cols, T0, base_block)
 
     def _context_at(self, chain: SupportRootedChain, *, velocities: bool):
         """The scratch context at the chain's q (and consistent v if asked)."""
@@ -298,13 +351,13 @@ class SupportRootedDynamics:
         J_toe = plant.CalcJacobianSpatialVelocity(
             context, JacobianWrtVariable.kV, foot, self._p_FootToe, world,
             world)
-        A = J_toe[_CONSTRAINT_ROWS, :]           # pitch, x, z
-        A_b_inv = np.linalg.inv(A[:, self._base_v])
+        A = J_toe[_CONSTRAINT_ROW_SLICE]         # pitch, x, z
+        A_b_inv = _inv(A[:, self._base_index])
         A_j = A[:, v_index]
         T = T0.copy()
         T[base_block] = -A_b_inv @ A_j
         if toe_pivot:
-            T[self._base_v, 0] = A_b_inv[:, 0]
+            T[self._base_index, 0] = A_b_inv[:, 0]
 
         q_chain = q_full[q_index]
         v_chain = v_full[v_index]

@@ -413,6 +413,16 @@ class VlsController(LeafSystem):
     desired-head memory (x reference [m], last exchange count) used by the rule.
     """
 
+    # Drake asks every system for its witness functions at each simulator
+    # step, through pybind11, which looks for a Python override of the C++
+    # virtual DoGetWitnessFunctions. pydrake's LeafSystem has no Python
+    # attribute of that name, so the lookup is a failing getattr every time
+    # (about 3 us per system and step, 4 steps per 3 ms cycle). A C++
+    # (builtin) function under that name makes pybind11 record "not
+    # overridden" once and use Drake's default (no witness functions), as
+    # before. It is never called. (tests/test_walk.py checks it.)
+    DoGetWitnessFunctions = len
+
     def __init__(self, *, plant, humanoid, support_rooted, config: VlsControllerConfig,
                  X_WR: RigidTransform, gait_report_model, waist_body_name: str = "waist"):
         super().__init__()
@@ -541,12 +551,13 @@ class VlsController(LeafSystem):
             self._q0_state = self.DeclareDiscreteState(nu)
             self._pd_state = self.DeclareDiscreteState(2 * nu)
             self.DeclareStateOutputPort("pd_desired_state", self._pd_state)
+        # (x, z, pitch) of Sigma_Hd: memory[2:5], also held in its own group so
+        # that desired_head is a state output port (no Python call per output).
+        self._desired_head_state = self.DeclareDiscreteState(3)
         self._actuation_output = self.DeclareStateOutputPort("actuation", self._actuation_state)
         self._head_error_output = self.DeclareStateOutputPort("head_error", self._error_state)
         self._torque_terms_output = self.DeclareStateOutputPort("torque_terms", self._terms_state)
-        self.DeclareVectorOutputPort(
-            name="desired_head", size=3, calc=self._CalcDesiredHead,
-            prerequisites_of_calc={self.xd_ticket()})
+        self.DeclareStateOutputPort("desired_head", self._desired_head_state)
 
     # ---------------------------------------------------------------- helpers
     @property
@@ -605,7 +616,7 @@ class VlsController(LeafSystem):
 
     def _Update(self, context, discrete_state):
         x = self._set_plant_state(context)
-        memory = np.array(context.get_discrete_state(self._memory_state).get_value())
+        memory = context.get_discrete_state(self._memory_state).CopyToVector()
         report = self._gait_report_input.Eval(context)
         c = self._config
         exchange_filter = "exchange_filter" in self._active_terms
@@ -701,19 +712,20 @@ class VlsController(LeafSystem):
                     clip_scalar(tau, -c.swing_ankle_max_nm, c.swing_ankle_max_nm))
 
         if self._pd_state is not None:
-            q0 = discrete_state.get_vector(self._q0_state).get_value()
-            discrete_state.get_mutable_vector(self._pd_state).SetFromVector(
+            q0 = discrete_state.get_value(self._q0_state)
+            discrete_state.set_value(self._pd_state,
                 self.pd_desired_state(support, q0, t, t1,
                                       report.evidence[swing].normal_force, x=x,
                                       swing_start_x=float(memory[7]),
                                       support_toe_pivot=toe_pivot))
 
-        discrete_state.get_mutable_vector(self._actuation_state).SetFromVector(u)
-        discrete_state.get_mutable_vector(self._error_state).SetFromVector(dpsi)
+        discrete_state.set_value(self._actuation_state, u)
+        discrete_state.set_value(self._error_state, dpsi)
         discrete_state.get_mutable_vector(self._terms_state).SetFromVector(
             [tau_h_norm, tau_t5, tau_w11, tau_g_norm])
         memory[2:5] = [x_d, c.desired_head_height_m, c.desired_head_pitch_rad]
-        discrete_state.get_mutable_vector(self._memory_state).SetFromVector(memory)
+        discrete_state.set_value(self._memory_state, memory)
+        discrete_state.set_value(self._desired_head_state, memory[2:5])
 
     def _ankle_xz(self, side: str) -> np.ndarray:
         """World (x, z) of a leg's ankle axis (scratch context) [m]."""
@@ -877,10 +889,6 @@ class VlsController(LeafSystem):
     def gravity_torque(chain) -> np.ndarray:
         """The chain torque that holds the weight: g(q) of eq. 1 = -tau_g (Drake's sign)."""
         return -np.asarray(chain.gravity, dtype=float)
-
-    def _CalcDesiredHead(self, context, output: BasicVector):
-        memory = context.get_discrete_state(self._memory_state).get_value()
-        output.SetFromVector(memory[2:5])
 
 
 __all__ = [
