@@ -86,10 +86,11 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import Rgba, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector
 
 from systems.drm import DEFAULT_RTOL, PAPER_SCALE, ellipsoid_of, pinv, unit_ball_volume
 from systems.drm_drake import ROW_INDEX, DrmEvaluator, LinkPoint
+from systems.leaf_system import ProjectLeafSystem
 
 __all__ = [
     "SIDES",
@@ -509,7 +510,7 @@ class HumanoidDrmEvaluator:
         )
 
 
-class DrmMonitor(LeafSystem):
+class DrmMonitor(ProjectLeafSystem):
     """Samples DRM and RM along the support-rooted chain of the walking humanoid.
 
     Input ports:
@@ -636,7 +637,7 @@ class MeshcatDrmEllipsoidsParams:
     prefix: str = "/drm_ellipsoids"
 
 
-class MeshcatDrmEllipsoids(LeafSystem):
+class MeshcatDrmEllipsoids(ProjectLeafSystem):
     """Draws the monitor's DRM ellipsoids at their joints in Meshcat (paper Fig. 13).
 
     Input ports:

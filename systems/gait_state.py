@@ -154,7 +154,8 @@ from typing import Mapping, NamedTuple
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import ContactResults
-from pydrake.systems.framework import LeafSystem
+
+from systems.leaf_system import ProjectLeafSystem
 
 SIDES = ("left", "right")
 
@@ -590,7 +591,7 @@ class _FootAccumulator:
         )
 
 
-class GaitStateSystem(LeafSystem):
+class GaitStateSystem(ProjectLeafSystem):
     """Classifies the humanoid's contact into the paper's Table 2 states.
 
     Input ports:
@@ -614,15 +615,6 @@ class GaitStateSystem(LeafSystem):
     step that ended half a time step earlier.
     """
 
-    # Drake asks every system for its witness functions at each simulator
-    # step, through pybind11, which looks for a Python override of the C++
-    # virtual DoGetWitnessFunctions. pydrake's LeafSystem has no Python
-    # attribute of that name, so the lookup is a failing getattr every time
-    # (about 3 us per system and step, 4 steps per 3 ms cycle). A C++
-    # (builtin) function under that name makes pybind11 record "not
-    # overridden" once and use Drake's default (no witness functions), as
-    # before. It is never called. (tests/test_walk.py checks it.)
-    DoGetWitnessFunctions = len
 
     def __init__(self, plant, humanoid, params: GaitStateParams | None = None):
         super().__init__()

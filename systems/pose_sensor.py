@@ -23,7 +23,8 @@ import numpy as np
 from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.systems.framework import LeafSystem
+
+from systems.leaf_system import ProjectLeafSystem
 
 # One measurement stored in discrete state: R_HR row-major (9) then p_HR (3).
 _SLOT = 12
@@ -47,7 +48,7 @@ def rotation_from_vector(rotation_vector: np.ndarray) -> RotationMatrix:
     return RotationMatrix(AngleAxis(angle, w / angle))
 
 
-class HeadPoseSensor(LeafSystem):
+class HeadPoseSensor(ProjectLeafSystem):
     """Measures the target's pose in the head camera frame, X_HR (paper H_T_R).
 
     Input ports:
@@ -66,15 +67,6 @@ class HeadPoseSensor(LeafSystem):
     earlier.
     """
 
-    # Drake asks every system for its witness functions at each simulator
-    # step, through pybind11, which looks for a Python override of the C++
-    # virtual DoGetWitnessFunctions. pydrake's LeafSystem has no Python
-    # attribute of that name, so the lookup is a failing getattr every time
-    # (about 3 us per system and step, 4 steps per 3 ms cycle). A C++
-    # (builtin) function under that name makes pybind11 record "not
-    # overridden" once and use Drake's default (no witness functions), as
-    # before. It is never called. (tests/test_walk.py checks it.)
-    DoGetWitnessFunctions = len
 
     def __init__(self, *, head_body_index, target_body_index, X_BH=None,
                  sample_period_s=0.0, latency_s=0.0, position_noise_std_m=0.0,

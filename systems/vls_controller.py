@@ -76,7 +76,9 @@ import numpy as np
 
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector
+
+from systems.leaf_system import ProjectLeafSystem
 
 PAPER_PATTERN = ("pitch", "x", "z")
 DESIRED_HEAD_RULES = ("fixed", "advancing", "ahead_of_support_foot", "advancing_from_support_foot")
@@ -389,7 +391,7 @@ def feedforward_torques(t: float, t1: float, support_side: str, *, hip_amplitude
     return hip_amplitude * np.cos(phase), sign * waist_amplitude * np.sin(phase)
 
 
-class VlsController(LeafSystem):
+class VlsController(ProjectLeafSystem):
     """The Visual Lifting Stabilization law (eq. 30-33), 3 ms zero-order hold.
 
     Input ports:
@@ -413,15 +415,6 @@ class VlsController(LeafSystem):
     desired-head memory (x reference [m], last exchange count) used by the rule.
     """
 
-    # Drake asks every system for its witness functions at each simulator
-    # step, through pybind11, which looks for a Python override of the C++
-    # virtual DoGetWitnessFunctions. pydrake's LeafSystem has no Python
-    # attribute of that name, so the lookup is a failing getattr every time
-    # (about 3 us per system and step, 4 steps per 3 ms cycle). A C++
-    # (builtin) function under that name makes pybind11 record "not
-    # overridden" once and use Drake's default (no witness functions), as
-    # before. It is never called. (tests/test_walk.py checks it.)
-    DoGetWitnessFunctions = len
 
     def __init__(self, *, plant, humanoid, support_rooted, config: VlsControllerConfig,
                  X_WR: RigidTransform, gait_report_model, waist_body_name: str = "waist"):

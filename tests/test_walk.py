@@ -59,12 +59,18 @@ def test_diagram_is_named_and_wired(short_walk):
 
 
 def test_python_systems_skip_the_witness_override_lookup(short_walk):
-    """The project's LeafSystems carry a C++ function named DoGetWitnessFunctions
-    (pybind11 then caches "not overridden" instead of a failing getattr at each
-    simulator step); it is never called: Drake's default, no witness function."""
+    """The project's LeafSystems (systems.leaf_system.ProjectLeafSystem) carry a C++
+    function named DoGetWitnessFunctions (pybind11 then caches "not overridden"
+    instead of a failing getattr at each simulator step); it is never called:
+    Drake's default, no witness function."""
     import types
+    from systems.leaf_system import ProjectLeafSystem
     _, diagram, handles, root, _ = short_walk
-    for system in (handles.pose_sensor, handles.gait_state, handles.controller):
+    systems = [handles.pose_sensor, handles.gait_state, handles.controller,
+               handles.extras["drm_monitor"]]
+    assert {s.get_name() for s in diagram.GetSystems() if isinstance(s, ProjectLeafSystem)} == {
+        s.get_name() for s in systems} | ({"drm_meshcat"} if "drm_meshcat" in handles.extras else set())
+    for system in systems:
         assert isinstance(type(system).DoGetWitnessFunctions, types.BuiltinFunctionType)
         assert system.GetWitnessFunctions(system.GetMyContextFromRoot(root)) == []
     assert diagram.GetWitnessFunctions(root) == []
