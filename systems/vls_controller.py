@@ -454,6 +454,11 @@ class VlsController(ProjectLeafSystem):
             side: tuple(plant.GetJointByName(f"{side}_{joint}", humanoid.model_instance)
                         .frame_on_child() for joint in ("hip", "knee", "ankle"))
             for side in ("left", "right")}
+        for frames in self._leg_frames.values():
+            for frame in frames:
+                if not frame.is_body_frame():
+                    raise ValueError(f"humanoid leg joint frame '{frame.name()}' is not its "
+                                     "child body's frame (the swing-foot terms read body poses)")
         straight = plant.CreateDefaultContext()
         p = [frame.CalcPoseInWorld(straight).translation() for frame in self._leg_frames["left"]]
         self._leg_lengths = (float(np.linalg.norm(p[1] - p[0])),
@@ -722,7 +727,9 @@ class VlsController(ProjectLeafSystem):
 
     def _ankle_xz(self, side: str) -> np.ndarray:
         """World (x, z) of a leg's ankle axis (scratch context) [m]."""
-        p = self._leg_frames[side][2].CalcPoseInWorld(self._plant_context).translation()
+        # The ankle joint's child frame is the foot's body frame: its cached pose.
+        p = self._plant.EvalBodyPoseInWorld(
+            self._plant_context, self._foot_bodies[side]).translation()
         return np.array([p[0], p[2]])
 
     def swing_foot_target(self, elapsed: float, start_x: float, pelvis_x: float,
@@ -774,10 +781,13 @@ class VlsController(ProjectLeafSystem):
         pitch_rate = float(V_WP.rotational()[1])
         pelvis_x = float(X_WP.translation()[0])
         pelvis_speed = float(V_WP.translational()[0])
-        p = self._leg_frames[swing][0].CalcPoseInWorld(self._plant_context).translation()
+        # The hip joint's child frame is the thigh's body frame: its cached pose
+        # and velocity.
+        thigh = self._leg_frames[swing][0].body()
+        p = self._plant.EvalBodyPoseInWorld(self._plant_context, thigh).translation()
         p_hip = np.array([p[0], p[2]])
-        v_hip = self._leg_frames[swing][0].CalcSpatialVelocityInWorld(
-            self._plant_context).translational()[[0, 2]]
+        v_hip = self._plant.EvalBodySpatialVelocityInWorld(
+            self._plant_context, thigh).translational()[[0, 2]]
         now = self.leg_inverse_kinematics(
             p_hip, self.swing_foot_target(elapsed, start_x, pelvis_x, pelvis_speed), pitch)
         dt = 1e-3
@@ -832,7 +842,11 @@ class VlsController(ProjectLeafSystem):
             load = swing_load if swing_load is not None else 0.0
             row = self._rows[swing, "knee"]
             flexing = t - t1 < c.swing_knee_duration_s
-            if flexing and c.swing_knee_extend_at_mid_swing:
+            # An unloaded swing knee follows the swing-foot path below instead:
+            # the mid-swing test would be overwritten, so it is skipped.
+            path_follows = ("swing_foot_trajectory" in active
+                            and load < c.swing_knee_unload_fraction * self._weight)
+            if flexing and c.swing_knee_extend_at_mid_swing and not path_follows:
                 if c.swing_knee_extend_reference == "pelvis":
                     reference = float(self._plant.EvalBodyPoseInWorld(
                         self._plant_context, self._waist_body).translation()[0])
