@@ -31,6 +31,7 @@ SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 # Values of InitialConditionConfig.velocity_rule.
 INITIAL_VELOCITY_RULES = ("pelvis", "pivot_support_foot")
 
+
 class ScenarioError(ValueError):
     """A scenario file or value is invalid; the message names the key."""
 
@@ -247,7 +248,6 @@ def validate_scenario(scenario: Scenario) -> Scenario:
                  "knee PDs)")
     _require(c.swing_foot_duration_s > 0, "controller.swing_foot_duration_s", "must be > 0")
     _require(c.swing_foot_clearance_m >= 0, "controller.swing_foot_clearance_m", "must be >= 0")
-
     _require(c.swing_ankle_max_nm >= 0, "controller.swing_ankle_max_nm", "must be >= 0")
     _require(c.trunk_kp >= 0, "controller.trunk_kp", "must be >= 0")
     _require(c.trunk_kd >= 0, "controller.trunk_kd", "must be >= 0")
