@@ -248,6 +248,8 @@ def validate_scenario(scenario: Scenario) -> Scenario:
                  "knee PDs)")
     _require(c.swing_foot_duration_s > 0, "controller.swing_foot_duration_s", "must be > 0")
     _require(c.swing_foot_clearance_m >= 0, "controller.swing_foot_clearance_m", "must be >= 0")
+    _require(c.push_off_torque_nm >= 0, "controller.push_off_torque_nm", "must be >= 0")
+    _require(c.swing_push_off_phase >= 0, "controller.swing_push_off_phase", "must be >= 0")
     _require(c.swing_ankle_max_nm >= 0, "controller.swing_ankle_max_nm", "must be >= 0")
     _require(c.trunk_kp >= 0, "controller.trunk_kp", "must be >= 0")
     _require(c.trunk_kd >= 0, "controller.trunk_kd", "must be >= 0")

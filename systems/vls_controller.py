@@ -55,6 +55,8 @@ in the field comments of :class:`VlsControllerConfig` and the README):
 - ``swing_foot_trajectory``: the swing hip and knee PDs follow the inverse
   kinematics of a swing-foot path from lift-off to a landing point ahead of
   the pelvis (foot placement, optionally with Raibert's speed term);
+- ``support_push_off``: late in the swing, a plantarflexion torque on the
+  support ankle lifts the heel and keeps the trailing toe pushing;
 - ``ankle_within_sole``: the support ankle torque is clipped to what the
   sole can react (centre of pressure between heel and toe);
 - ``exchange_filter``: support toggles that are not a step forward are
@@ -295,6 +297,25 @@ class VlsControllerConfig:
     # Depth below the standing ankle height of the target after the swing,
     # so that the foot is pressed onto the ground [m].
     swing_foot_press_m: float = 0.01
+    # Switch (augmented mode only): push-off. From swing_push_off_phase *
+    # swing_foot_duration_s after t1 (late in the swing), or while the support
+    # foot already pivots on its toe, push_off_torque_nm of plantarflexion is
+    # added to the support ankle after the ankle_within_sole clip: the support
+    # heel lifts before the landing (Table 2's II) and the trailing toe keeps
+    # pushing until the landing foot has taken the weight, so the exchange is
+    # the gait state's weight transfer followed by VII (trailing toe
+    # sticking), as in the paper's cycle. Reason: without it the support foot
+    # stays flat to the end of the stance and its toe unloads at the heel
+    # strike (measured: under 1 % of the time in II, and the exchange is
+    # "lost support" in almost every step). Used with
+    # gravity_compensation_pivoting_ankle, so that the ankle torque does not
+    # drop each time the heel lifts (without it the support foot flips
+    # between flat and toe at every update, measured).
+    support_push_off: bool = False
+    # Plantarflexion torque of support_push_off [N·m].
+    push_off_torque_nm: float = 10.0
+    # Fraction of swing_foot_duration_s after t1 at which the push-off starts.
+    swing_push_off_phase: float = 0.6
     # Knee PD stiffness of swing_knee_pd [N·m/rad].
     knee_pd_kp: float = 150.0
     # Knee PD damping of swing_knee_pd [N·m·s/rad].
@@ -502,7 +523,7 @@ class VlsController(ProjectLeafSystem):
         # here instead of at every update (the config is this system's own
         # copy and is not changed after construction).
         switches = ("gravity_compensation", "ankle_within_sole", "swing_ankle_level",
-                    "swing_foot_trajectory", "exchange_filter",
+                    "swing_foot_trajectory", "support_push_off", "exchange_filter",
                     "posture_pd", "trunk_upright", "swing_knee_pd")
         # The added terms that are active (augmented mode and switch on).
         self._active_terms = frozenset(name for name in switches if config.uses(name))
@@ -698,6 +719,10 @@ class VlsController(ProjectLeafSystem):
                 load = max(evidence.normal_force, 0.0) if evidence is not None else 0.0
                 low, high = low * load / self._weight, high * load / self._weight
             u[row] = float(clip_scalar(u[row], low, high))
+
+        if "support_push_off" in active and (
+                toe_pivot or t - t1 >= c.swing_push_off_phase * c.swing_foot_duration_s):
+            u[self._rows[support, "ankle"]] += c.push_off_torque_nm
 
         if "swing_ankle_level" in active:
             evidence = report.evidence.get(swing) if report.evidence else None

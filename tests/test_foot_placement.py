@@ -289,3 +289,35 @@ def test_support_knee_free_on_toe(model, on_toe):
                                       support_toe_pivot=True)
     assert flat[row] == 0.0
     assert toe[row] == (0.0 if on_toe else pytest.approx(0.2))
+
+
+@pytest.mark.parametrize("elapsed,toe_pivot,expected", [
+    (0.10, False, 0.0),    # early in the swing: no push-off
+    (0.30, False, 12.0),   # past 0.6 of the 0.45 s path
+    (0.10, True, 12.0),    # the support foot already pivots on its toe
+])
+def test_support_push_off(model, elapsed, toe_pivot, expected):
+    """support_push_off adds its plantarflexion to the support ankle, after the sole clip."""
+    plant, humanoid, _ = model
+    context = _flat_posture(plant, humanoid)
+    common = dict(mode="augmented", ankle_within_sole=True, kp=[20.0, 5000.0, 0.0],
+                  desired_head_rule="fixed", desired_head_lead_m=0.5,
+                  swing_foot_duration_s=0.45, swing_push_off_phase=0.6, push_off_torque_nm=12.0,
+                  hip_feedforward_amplitude_nm=0.0, waist_feedforward_amplitude_nm=0.0)
+    row = plant.GetJointActuatorByName("right_ankle").input_start()
+    u = {}
+    for switch in (False, True):
+        config = VlsControllerConfig(support_push_off=switch, **common)
+        controller, c = _evaluate(model, config, context, elapsed)
+        if toe_pivot:
+            report = dataclasses.replace(controller.GetInputPort("gait_report").Eval(c),
+                                         toe_pivot=True)
+            controller.GetInputPort("gait_report").FixValue(c, AbstractValue.Make(report))
+            controller.ExecuteInitializationEvents(c)
+        u[switch] = np.array(controller.GetOutputPort("actuation").Eval(c))
+    weight = _total_weight(plant, humanoid)
+    # The clipped torque sits at the sole's limit: the push-off goes beyond it.
+    assert abs(u[False][row]) == pytest.approx(
+        0.8 * weight * (humanoid.p_FootToe[0] if u[False][row] > 0 else -humanoid.p_FootHeel[0]))
+    assert u[True][row] - u[False][row] == pytest.approx(expected, abs=1e-9)
+    assert np.allclose(np.delete(u[True] - u[False], row), 0.0, atol=1e-12)
