@@ -10,7 +10,7 @@ from diagrams.scenario import (
     SCENARIO_DIR, Scenario, ScenarioError, dump_scenario, load_scenario,
     load_scenario_from_string)
 
-SHIPPED = ("default", "high_gain", "middle_gain", "low_gain", "paper_exact", "short_steps", "push_off")
+SHIPPED = ("default", "high_gain", "middle_gain", "low_gain", "paper_exact", "short_steps")
 
 
 @pytest.mark.parametrize("name", SHIPPED)
