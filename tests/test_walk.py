@@ -252,7 +252,7 @@ def test_paper_law_alone_falls_and_the_augmented_law_walks():
     """The README's two headline facts, as physics: eq. 30-33 alone falls
     within 2 s (the pelvis sinks below its threshold); the default scenario
     walks 6 s without falling, forward, with steps within 15 % of the
-    paper's 0.43 m (measured: 0.32-0.45 m, mean 0.388 m, 2.14 km/h); the
+    paper's 0.43 m (measured: 0.32-0.42 m, mean 0.399 m, 2.25 km/h); the
     previous default, without the swing-foot path, takes its 0.15 m steps."""
     code, paper = _walk("paper_exact", 3.0)
     assert code == 0 and paper["fell"] and paper["fell_at_s"] < 2.0, paper["fall_reason"]
