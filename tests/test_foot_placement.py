@@ -21,18 +21,9 @@ from diagrams.scenario import ScenarioError, load_scenario, validate_scenario
 from diagrams.walking import build_walking_diagram
 from models.humanoid import add_humanoid, standing_positions
 from systems.gait_state import FootEvidence, GaitStateParams, initial_report
-from systems.support_rooted import SupportRootedDynamics
 from systems.vls_controller import VlsController, VlsControllerConfig
 
 X_WR = RigidTransform([6.0, 0.0, 1.55])
-
-
-@pytest.fixture(scope="module")
-def model():
-    plant = MultibodyPlant(time_step=1e-3)
-    humanoid = add_humanoid(plant)
-    plant.Finalize()
-    return plant, humanoid, SupportRootedDynamics(plant, humanoid)
 
 
 def _stance(plant, humanoid, velocities=None):
@@ -90,15 +81,15 @@ TRAJECTORY = dict(mode="augmented", trunk_upright=True, swing_knee_pd=True,
 
 
 @pytest.mark.parametrize("elapsed", [0.1, 0.2, 0.3, 0.5])
-def test_swing_foot_targets_put_the_ankle_on_the_path(model, elapsed):
+def test_swing_foot_targets_put_the_ankle_on_the_path(free_model, elapsed):
     """Set the PD targets on the plant: its ankle is where the closed-form path says."""
-    plant, humanoid, _ = model
+    plant, humanoid, _ = free_model
     v = np.zeros(plant.num_velocities())
     v[plant.GetJointByName("base_x").velocity_start()] = 0.7
     context = _stance(plant, humanoid, v)
     start = _ankle_xz(plant, context, "left")
     config = VlsControllerConfig(**TRAJECTORY)
-    controller, c = _evaluate(model, config, context, elapsed)
+    controller, c = _evaluate(free_model, config, context, elapsed)
     desired = controller.GetOutputPort("pd_desired_state").Eval(c)
 
     pelvis_x = plant.EvalBodyPoseInWorld(context, plant.GetBodyByName("waist")).translation()[0]
@@ -120,39 +111,39 @@ def test_swing_foot_targets_put_the_ankle_on_the_path(model, elapsed):
     assert 0.0 <= desired[plant.GetJointActuatorByName("left_knee").input_start()] < 2.0
 
 
-def test_swing_foot_rates_are_the_path_derivative(model):
+def test_swing_foot_rates_are_the_path_derivative(free_model):
     """With the body at rest the target rates equal the finite difference of the targets."""
-    plant, humanoid, _ = model
+    plant, humanoid, _ = free_model
     context = _stance(plant, humanoid)
     config = VlsControllerConfig(**TRAJECTORY)
     nu = plant.num_actuators()
     rows = [plant.GetJointActuatorByName(j).input_start() for j in ("left_hip", "left_knee")]
     h = 1e-3
-    controller, c = _evaluate(model, config, context, 0.15)
+    controller, c = _evaluate(free_model, config, context, 0.15)
     at = controller.GetOutputPort("pd_desired_state").Eval(c)
-    controller, c = _evaluate(model, config, context, 0.15 + h)
+    controller, c = _evaluate(free_model, config, context, 0.15 + h)
     later = controller.GetOutputPort("pd_desired_state").Eval(c)
     rates = at[[nu + r for r in rows]]
     np.testing.assert_allclose(rates, (later[rows] - at[rows]) / h, rtol=1e-6, atol=1e-9)
     assert np.abs(rates).max() > 0.1  # the swing is moving at mid-path
 
 
-def test_swing_foot_trajectory_off_once_the_foot_is_loaded(model):
-    plant, humanoid, _ = model
+def test_swing_foot_trajectory_off_once_the_foot_is_loaded(free_model):
+    plant, humanoid, _ = free_model
     context = _stance(plant, humanoid)
     config = VlsControllerConfig(**TRAJECTORY, swing_knee_extend_when_loaded=True)
-    controller, c = _evaluate(model, config, context, 0.2, swing_load=300.0)
+    controller, c = _evaluate(free_model, config, context, 0.2, swing_load=300.0)
     desired = controller.GetOutputPort("pd_desired_state").Eval(c)
     # Loaded: the knee rule extends the knee; the swing hip holds its own state.
     assert desired[plant.GetJointActuatorByName("left_knee").input_start()] == 0.0
     assert desired[plant.GetJointActuatorByName("left_hip").input_start()] == pytest.approx(0.25)
 
 
-def test_unreachable_landing_straightens_the_leg(model):
-    plant, humanoid, _ = model
+def test_unreachable_landing_straightens_the_leg(free_model):
+    plant, humanoid, _ = free_model
     context = _stance(plant, humanoid)
     config = VlsControllerConfig(**dict(TRAJECTORY, swing_foot_landing_ahead_m=1.5))
-    controller, c = _evaluate(model, config, context, 0.6)
+    controller, c = _evaluate(free_model, config, context, 0.6)
     desired = controller.GetOutputPort("pd_desired_state").Eval(c)
     assert desired[plant.GetJointActuatorByName("left_knee").input_start()] == pytest.approx(
         0.0, abs=1e-3)
@@ -218,9 +209,9 @@ def _flat_posture(plant, humanoid):
 @pytest.mark.parametrize("load_rule,support_load", [
     ("weight", 600.0), ("measured", 200.0), ("measured", 50.0)])
 @pytest.mark.parametrize("pull", [+1.0, -1.0])
-def test_ankle_within_sole_limits(model, load_rule, support_load, pull):
+def test_ankle_within_sole_limits(free_model, load_rule, support_load, pull):
     """The support ankle torque is clipped to -W' heel f .. W' toe f (W' = weight or load)."""
-    plant, humanoid, _ = model
+    plant, humanoid, _ = free_model
     context = _flat_posture(plant, humanoid)
     weight = _total_weight(plant, humanoid)
     heel, toe = -humanoid.p_FootHeel[0], humanoid.p_FootToe[0]
@@ -233,7 +224,7 @@ def test_ankle_within_sole_limits(model, load_rule, support_load, pull):
     u = {}
     for clip in (False, True):
         config = VlsControllerConfig(ankle_within_sole=clip, **common)
-        controller, c = _evaluate(model, config, context, 0.0, swing_load=0.0)
+        controller, c = _evaluate(free_model, config, context, 0.0, swing_load=0.0)
         report = controller.GetInputPort("gait_report").Eval(c)
         report = dataclasses.replace(report, evidence={
             "left": FootEvidence(), "right": FootEvidence(heel_contact=True, toe_contact=True,
@@ -248,16 +239,16 @@ def test_ankle_within_sole_limits(model, load_rule, support_load, pull):
     assert u[True] == pytest.approx(np.clip(u[False], low, high), abs=1e-9)
 
 
-def test_support_ankle_gravity_switch(model):
+def test_support_ankle_gravity_switch(free_model):
     """gravity_compensation_support_ankle=False removes exactly the ankle's gravity term."""
-    plant, humanoid, _ = model
+    plant, humanoid, _ = free_model
     context = _flat_posture(plant, humanoid)
     zero = dict(mode="augmented", kp=[0.0, 0.0, 0.0], hip_feedforward_amplitude_nm=0.0,
                 waist_feedforward_amplitude_nm=0.0, gravity_compensation=True)
     u = {}
     for switch in (True, False):
         config = VlsControllerConfig(gravity_compensation_support_ankle=switch, **zero)
-        controller, c = _evaluate(model, config, context, 0.0)
+        controller, c = _evaluate(free_model, config, context, 0.0)
         u[switch] = np.array(controller.GetOutputPort("actuation").Eval(c))
     ref = MultibodyPlant(time_step=0.0)
     add_humanoid(ref, weld_foot="right")
@@ -274,13 +265,13 @@ def test_support_ankle_gravity_switch(model):
 
 
 @pytest.mark.parametrize("on_toe", [True, False])
-def test_support_knee_free_on_toe(model, on_toe):
-    plant, humanoid, support_rooted = model
+def test_support_knee_free_on_toe(free_model, on_toe):
+    plant, humanoid, support_rooted = free_model
     context = _stance(plant, humanoid)
     plant.GetJointByName("right_knee").set_angle(context, 0.2)
     config = VlsControllerConfig(mode="augmented", swing_knee_pd=True, support_knee_straight=True,
                                  support_knee_straight_on_toe=on_toe)
-    controller, _ = _evaluate(model, config, context, 0.1)
+    controller, _ = _evaluate(free_model, config, context, 0.1)
     row = plant.GetJointActuatorByName("right_knee").input_start()
     x = plant.GetPositionsAndVelocities(context)
     flat = controller.pd_desired_state("right", np.zeros(plant.num_actuators()), 0.1, 0.0, x=x,
@@ -296,9 +287,9 @@ def test_support_knee_free_on_toe(model, on_toe):
     (0.30, False, 12.0),   # past 0.6 of the 0.45 s path
     (0.10, True, 12.0),    # the support foot already pivots on its toe
 ])
-def test_support_push_off(model, elapsed, toe_pivot, expected):
+def test_support_push_off(free_model, elapsed, toe_pivot, expected):
     """support_push_off adds its plantarflexion to the support ankle, after the sole clip."""
-    plant, humanoid, _ = model
+    plant, humanoid, _ = free_model
     context = _flat_posture(plant, humanoid)
     common = dict(mode="augmented", ankle_within_sole=True, kp=[20.0, 5000.0, 0.0],
                   desired_head_rule="fixed", desired_head_lead_m=0.5,
@@ -308,7 +299,7 @@ def test_support_push_off(model, elapsed, toe_pivot, expected):
     u = {}
     for switch in (False, True):
         config = VlsControllerConfig(support_push_off=switch, **common)
-        controller, c = _evaluate(model, config, context, elapsed)
+        controller, c = _evaluate(free_model, config, context, elapsed)
         if toe_pivot:
             report = dataclasses.replace(controller.GetInputPort("gait_report").Eval(c),
                                          toe_pivot=True)

@@ -12,19 +12,10 @@ from pydrake.multibody.tree import JacobianWrtVariable
 
 from models.humanoid import add_humanoid, standing_positions
 from systems.gait_state import GaitStateParams, initial_report
-from systems.support_rooted import SupportRootedDynamics
 from systems.vls_controller import (
     VlsController, VlsControllerConfig, feedforward_torques, sagittal_pose_error)
 
 X_WR = RigidTransform([6.0, 0.0, 1.55])
-
-
-@pytest.fixture(scope="module")
-def free_model():
-    plant = MultibodyPlant(time_step=1e-3)
-    humanoid = add_humanoid(plant)
-    plant.Finalize()
-    return plant, humanoid, SupportRootedDynamics(plant, humanoid)
 
 
 def _posture(plant, humanoid):
