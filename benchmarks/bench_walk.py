@@ -46,6 +46,16 @@ from diagrams.walking import FallMonitor, build_walking_diagram
 from models.humanoid import add_ground, add_humanoid
 
 
+def _timed_run(simulator, duration, cpu):
+    """Initializes and advances the simulator to `duration`; wall seconds (CPU seconds appended to cpu)."""
+    simulator.Initialize()
+    start, start_cpu = time.perf_counter(), time.process_time()
+    simulator.AdvanceTo(duration)
+    wall = time.perf_counter() - start
+    if cpu is not None:
+        cpu.append(time.process_time() - start_cpu)
+    return wall
+
 def _walking_rtf(scenario, duration, *, cpu=None):
     """(simulated time, wall time, initial state) of the walking run.
 
@@ -56,12 +66,7 @@ def _walking_rtf(scenario, duration, *, cpu=None):
     root = simulator.get_mutable_context()
     handles.set_initial_state(root)
     simulator.set_monitor(FallMonitor(diagram, handles, root, scenario.fall))
-    simulator.Initialize()
-    start, start_cpu = time.perf_counter(), time.process_time()
-    simulator.AdvanceTo(duration)
-    wall = time.perf_counter() - start
-    if cpu is not None:
-        cpu.append(time.process_time() - start_cpu)
+    wall = _timed_run(simulator, duration, cpu)
     return root.get_time(), wall, handles.initial_state
 
 
@@ -88,12 +93,7 @@ def _plant_alone_rtf(scenario, duration, initial_state, *, cpu=None):
     simulator = Simulator(diagram)
     root = simulator.get_mutable_context()
     plant.SetPositionsAndVelocities(plant.GetMyMutableContextFromRoot(root), initial_state)
-    simulator.Initialize()
-    start, start_cpu = time.perf_counter(), time.process_time()
-    simulator.AdvanceTo(duration)
-    wall = time.perf_counter() - start
-    if cpu is not None:
-        cpu.append(time.process_time() - start_cpu)
+    wall = _timed_run(simulator, duration, cpu)
     return duration, wall
 
 

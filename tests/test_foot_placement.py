@@ -17,11 +17,12 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
 
+from controller_fixture import fixed_controller
 from diagrams.scenario import ScenarioError, load_scenario, validate_scenario
 from diagrams.walking import build_walking_diagram
 from models.humanoid import add_humanoid, standing_positions
 from systems.gait_state import FootEvidence, GaitStateParams, initial_report
-from systems.vls_controller import VlsController, VlsControllerConfig
+from systems.vls_controller import VlsControllerConfig
 
 X_WR = RigidTransform([6.0, 0.0, 1.55])
 
@@ -47,16 +48,9 @@ def _evaluate(model, config, context, t, *, t1=0.0, swing_load=0.0):
         support_side="right", swing_side="left", t1=t1,
         evidence={"left": FootEvidence(heel_contact=swing_load > 0, normal_force=swing_load),
                   "right": FootEvidence(heel_contact=True, toe_contact=True, normal_force=600.0)})
-    controller = VlsController(plant=plant, humanoid=humanoid, support_rooted=support_rooted,
-                               config=config, X_WR=X_WR, gait_report_model=report)
-    c = controller.CreateDefaultContext()
     X_HR = plant.EvalBodyPoseInWorld(context, plant.GetBodyByName("head")).inverse().multiply(X_WR)
-    controller.GetInputPort("X_HR").FixValue(c, AbstractValue.Make(X_HR))
-    controller.GetInputPort("gait_report").FixValue(c, AbstractValue.Make(report))
-    controller.GetInputPort("state").FixValue(c, plant.GetPositionsAndVelocities(context))
-    c.SetTime(t)
-    controller.ExecuteInitializationEvents(c)
-    return controller, c
+    return fixed_controller(plant, humanoid, support_rooted, config, report, context, X_HR,
+                            X_WR, t)
 
 
 def _ankle_xz(plant, context, side):

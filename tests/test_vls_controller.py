@@ -5,12 +5,12 @@ import dataclasses
 import numpy as np
 import pytest
 
-from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from models.humanoid import add_humanoid, standing_positions
+from controller_fixture import fixed_controller
 from systems.gait_state import GaitStateParams, initial_report
 from systems.vls_controller import (
     VlsController, VlsControllerConfig, feedforward_torques, sagittal_pose_error)
@@ -32,16 +32,8 @@ def _posture(plant, humanoid):
 
 
 def _controller(plant, humanoid, support_rooted, config, report, context, X_HR, t):
-    controller = VlsController(plant=plant, humanoid=humanoid, support_rooted=support_rooted,
-                               config=config, X_WR=X_WR, gait_report_model=report)
-    c = controller.CreateDefaultContext()
-    controller.GetInputPort("X_HR").FixValue(c, AbstractValue.Make(X_HR))
-    controller.GetInputPort("gait_report").FixValue(c, AbstractValue.Make(report))
-    controller.GetInputPort("state").FixValue(c, plant.GetPositionsAndVelocities(context))
-    c.SetTime(t)
-    # The initialization event sets the rule memory and computes the first sample.
-    controller.ExecuteInitializationEvents(c)
-    return controller, c
+    return fixed_controller(plant, humanoid, support_rooted, config, report, context, X_HR,
+                            X_WR, t)
 
 
 def _report(support, t1=0.0, toe_pivot=False):
