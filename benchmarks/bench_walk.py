@@ -8,28 +8,40 @@ Runs, in one process and one after the other:
    sensor, gait-state system, VLS controller, loggers; no Meshcat);
 2. the same plant (same humanoid, ground, time step, SAP) alone, holding the
    scenario's initial posture with Drake's own joint PD on every actuator
-   (no Python system in the loop).
+   (no Python system in the loop): the issue's reference, "the plant
+   stepping alone";
+3. the same plant alone *walking the same walk*: the walking plant of the
+   scenario (diagrams.walking.add_walking_plant, with its joint PD gains),
+   its actuation and PD desired-state inputs replayed from C++
+   TrajectorySources (zero-order holds of what the plant read at each of its
+   steps in a recording walk, made once beforehand and not timed). The
+   replayed run reproduces the walk (the script prints the largest
+   difference of the final states), so the plant does the same contact work
+   as in run 1: the difference of runs 1 and 3 is what the project's systems
+   cost. Standing (run 2) is cheaper for the plant than walking (impacts,
+   changing contact sets), so ratio 1/2 also counts that extra plant work.
 
 Both start from the scenario's initial state and simulate ``--duration``
-seconds (or until the walking run falls, in which case the plant-only run
-covers the same simulated time). Prints both real-time factors and their
-ratio (plant alone / whole diagram: the factor the project's systems cost).
+seconds (or until the walking run falls, in which case the plant-only runs
+cover the same simulated time). Prints the real-time factors and the ratios
+(plant alone / whole diagram: the factor the project's systems cost).
 
 The walking run stops at a fall with vls-walk's own monitor
 (diagrams.walking.FallMonitor: head and pelvis heights every
 ``fall.check_period_s``), so the diagram is timed as vls-walk runs it.
 
-The ratio is of wall times (perf_counter), measured in one run. The CPU
-time of the process (process_time) is printed beside it: on a shared
+The ratios are of wall times (perf_counter), measured in one run. The CPU
+time of the process (process_time) is printed beside them: on a shared
 machine it is less disturbed by other processes. ``--repeats N`` measures
-N (walk, plant) pairs in the process and prints each ratio and the range.
-``--profile`` adds the time per 3 ms control cycle of each of the project's
-systems (perf_counter around their Python callbacks, in a separate walking
-run, so that the timed runs are not slowed by it).
+N (walk, plant, replay) triples in the process and prints each ratio and the
+range. ``--profile`` adds the time per 3 ms control cycle of each of the
+project's systems (perf_counter around their Python callbacks, in a separate
+walking run, so that the timed runs are not slowed by it).
 """
 
 import argparse
 import collections
+import copy
 import functools
 import time
 
@@ -39,10 +51,11 @@ from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.tree import PdControllerGains
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource
+from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
 
 from diagrams.scenario import load_scenario
-from diagrams.walking import FallMonitor, build_walking_diagram
+from diagrams.walking import FallMonitor, add_walking_plant, build_walking_diagram
 from models.humanoid import add_ground, add_humanoid
 
 
@@ -95,6 +108,68 @@ def _plant_alone_rtf(scenario, duration, initial_state, *, cpu=None):
     plant.SetPositionsAndVelocities(plant.GetMyMutableContextFromRoot(root), initial_state)
     wall = _timed_run(simulator, duration, cpu)
     return duration, wall
+
+
+def _record_plant_inputs(scenario, duration):
+    """What the walking plant reads at each of its steps, from one (untimed) walking run.
+
+    Returns a dict: "times" [s] (the plant's step times), "actuation"
+    (nu x N), "pd_desired_state" (2 nu x N, or None without joint PDs),
+    "final_state" (the humanoid's [q; v] at the end), "simulated_s". The
+    walk's loggers publish at the plant's time step here: a logger publishing
+    at t logs the values that the plant's step at t reads.
+    """
+    recording = copy.deepcopy(scenario)
+    recording.logging.log_period_s = scenario.plant_time_step_s
+    diagram, handles = build_walking_diagram(recording)
+    simulator = Simulator(diagram)
+    root = simulator.get_mutable_context()
+    handles.set_initial_state(root)
+    simulator.set_monitor(FallMonitor(diagram, handles, root, recording.fall))
+    simulator.Initialize()
+    simulator.AdvanceTo(duration)
+    actuation = handles.loggers["actuation"].FindLog(root)
+    desired = handles.loggers.get("pd_desired_state")
+    plant = handles.plant
+    return {
+        "times": actuation.sample_times().copy(),
+        "actuation": actuation.data().copy(),
+        "pd_desired_state": None if desired is None else desired.FindLog(root).data().copy(),
+        "final_state": plant.GetPositionsAndVelocities(
+            plant.GetMyContextFromRoot(root), handles.humanoid.model_instance).copy(),
+        "initial_state": handles.initial_state,
+        "simulated_s": root.get_time(),
+    }
+
+
+def _zero_order_hold(times, values, time_step):
+    """A ZOH holding values[:, k] on [t_k - dt/2, t_k + dt/2): unambiguous at the step times."""
+    breaks = np.append(times - 0.5 * time_step, times[-1] + 0.5 * time_step)
+    return PiecewisePolynomial.ZeroOrderHold(breaks, np.hstack([values, values[:, -1:]]))
+
+
+def _replay_rtf(scenario, recorded, *, cpu=None):
+    """(wall time, largest |final state - walk's final state|) of the walking plant replaying its inputs."""
+    builder = DiagramBuilder()
+    walking_plant = add_walking_plant(builder, scenario)
+    plant, instance = walking_plant.plant, walking_plant.humanoid.model_instance
+    time_step = scenario.plant_time_step_s
+    actuation = builder.AddNamedSystem("recorded_actuation", TrajectorySource(
+        _zero_order_hold(recorded["times"], recorded["actuation"], time_step)))
+    builder.Connect(actuation.get_output_port(), plant.get_actuation_input_port())
+    if recorded["pd_desired_state"] is not None:
+        desired = builder.AddNamedSystem("recorded_pd_desired_state", TrajectorySource(
+            _zero_order_hold(recorded["times"], recorded["pd_desired_state"], time_step)))
+        builder.Connect(desired.get_output_port(), plant.get_desired_state_input_port(instance))
+    diagram = builder.Build()
+    diagram.set_name("walking_plant_replay")
+    simulator = Simulator(diagram)
+    root = simulator.get_mutable_context()
+    plant_context = plant.GetMyMutableContextFromRoot(root)
+    plant.SetPositionsAndVelocities(plant_context, instance, recorded["initial_state"])
+    wall = _timed_run(simulator, recorded["simulated_s"], cpu)
+    final = plant.GetPositionsAndVelocities(plant_context, instance)
+    return wall, float(np.max(np.abs(final - recorded["final_state"])))
 
 
 # The project's Python callbacks timed by --profile: (module, class, method, label). The
@@ -157,27 +232,37 @@ def main(argv=None):
     scenario.drm_monitor.enabled = False
     print(f"scenario {scenario.name}, plant time step {scenario.plant_time_step_s:g} s, "
           f"controller period {scenario.controller.control_period_s:g} s")
-    ratios, cpu_ratios = [], []
+    recorded = _record_plant_inputs(scenario, args.duration)
+    ratios = collections.defaultdict(list)
     for repeat in range(max(1, args.repeats)):
-        cpu_walk, cpu_plant = [], []
+        cpu_walk, cpu_plant, cpu_replay = [], [], []
         sim_walk, wall_walk, x0 = _walking_rtf(scenario, args.duration, cpu=cpu_walk)
         sim_plant, wall_plant = _plant_alone_rtf(scenario, sim_walk, x0, cpu=cpu_plant)
+        wall_replay, replay_error = _replay_rtf(scenario, recorded, cpu=cpu_replay)
+        sim_replay = recorded["simulated_s"]
         rtf_walk, rtf_plant = sim_walk / wall_walk, sim_plant / wall_plant
+        rtf_replay = sim_replay / wall_replay
         if args.repeats > 1:
             print(f"run {repeat + 1}:")
-        print(f"whole walking diagram : {sim_walk:6.3f} s simulated in {wall_walk:6.2f} s wall, "
+        print(f"whole walking diagram   : {sim_walk:6.3f} s simulated in {wall_walk:6.2f} s wall, "
               f"real-time factor {rtf_walk:5.2f}")
-        print(f"plant alone (Drake PD): {sim_plant:6.3f} s simulated in {wall_plant:6.2f} s wall, "
-              f"real-time factor {rtf_plant:5.2f}")
-        print(f"ratio plant-alone / whole diagram: {rtf_plant / rtf_walk:5.2f} "
-              f"(the project's systems cost {100 * (rtf_plant / rtf_walk - 1):.0f} % on top of the plant)")
-        print(f"  same ratio in CPU time of the process: {cpu_walk[0] / cpu_plant[0]:5.2f} "
-              f"(walk {cpu_walk[0]:.2f} s, plant alone {cpu_plant[0]:.2f} s)")
-        ratios.append(rtf_plant / rtf_walk)
-        cpu_ratios.append(cpu_walk[0] / cpu_plant[0])
-    if len(ratios) > 1:
-        print(f"ratio over {len(ratios)} runs: {min(ratios):.2f} .. {max(ratios):.2f} "
-              f"(CPU time: {min(cpu_ratios):.2f} .. {max(cpu_ratios):.2f})")
+        print(f"plant alone standing    : {sim_plant:6.3f} s simulated in {wall_plant:6.2f} s wall, "
+              f"real-time factor {rtf_plant:5.2f} (Drake PD on every joint)")
+        print(f"plant alone, same walk  : {sim_replay:6.3f} s simulated in {wall_replay:6.2f} s wall, "
+              f"real-time factor {rtf_replay:5.2f} (inputs replayed; final state off by "
+              f"{replay_error:.1e})")
+        print(f"ratio plant standing / whole diagram : {rtf_plant / rtf_walk:5.2f}   "
+              f"CPU time: {cpu_walk[0] / cpu_plant[0]:5.2f}")
+        print(f"ratio plant same walk / whole diagram: {rtf_replay / rtf_walk:5.2f}   "
+              f"CPU time: {cpu_walk[0] / cpu_replay[0]:5.2f} (the project's systems cost "
+              f"{100 * (rtf_replay / rtf_walk - 1):.0f} % of the plant's own time)")
+        ratios["standing"].append(rtf_plant / rtf_walk)
+        ratios["standing, CPU"].append(cpu_walk[0] / cpu_plant[0])
+        ratios["same walk"].append(rtf_replay / rtf_walk)
+        ratios["same walk, CPU"].append(cpu_walk[0] / cpu_replay[0])
+    if args.repeats > 1:
+        for name, values in ratios.items():
+            print(f"ratio ({name}) over {len(values)} runs: {min(values):.2f} .. {max(values):.2f}")
     if args.profile:
         wall, cycles, per_cycle = _profile(scenario, args.duration)
         print(f"per {1e3 * scenario.controller.control_period_s:g} ms control cycle "

@@ -10,7 +10,8 @@ Writes into DIR (built in a temporary sibling folder, renamed at the end):
   ``[label, start_s, end_s]``), cycle_fraction (all steps and after the first
   5), the neck limit-cycle measure, wall_s, realtime_factor, the scenario;
 - ``walk.npz``: the logged time series (state, gait vector, actuation, head
-  error, torque terms, desired head, neck and feet positions);
+  error, torque terms, desired head, the joint PDs' desired state when the
+  scenario uses Drake's joint PDs, neck and feet positions);
 - PNG figures: ``neck_3d.png`` (Fig. 11, transient steps removed),
   ``neck_views.png`` (Fig. 12: from above and from the side),
   ``gait_timeline.png`` (Fig. 9), ``head_error_torques.png``;
@@ -309,6 +310,9 @@ def run(args) -> int:
         for name in ("gait_vector", "actuation", "net_actuation", "head_error", "torque_terms",
                      "desired_head"):
             data[name] = _aligned((logs[name].sample_times(), logs[name].data()), ts)
+        if "pd_desired_state" in logs:
+            data["pd_desired_state"] = _aligned(
+                (logs["pd_desired_state"].sample_times(), logs["pd_desired_state"].data()), ts)
         instance = handles.humanoid.model_instance
         scratch = plant.CreateDefaultContext()
         feet = {side: plant.GetBodyByName(f"{side}_foot", instance) for side in ("left", "right")}

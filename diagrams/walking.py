@@ -52,7 +52,9 @@ class WalkingHandles:
     support_rooted: SupportRootedDynamics
     # VectorLogSinks by name: "state", "gait_vector", "actuation" (controller
     # output), "net_actuation" (plus Drake's joint PD, as applied), "head_error",
-    # "torque_terms", "desired_head" (and "drm_vector" with the DRM monitor).
+    # "torque_terms", "desired_head" (and "pd_desired_state" when Drake's joint
+    # PDs are used, "drm_vector" with the DRM monitor). A logger publishing at
+    # t logs the values that the plant's step at t reads.
     loggers: dict
     # Full plant state [q; v] at t = 0 (set by set_initial_state).
     initial_state: np.ndarray
@@ -133,15 +135,30 @@ def _pivot_velocities(plant, context, humanoid, support: str, pelvis_speed: floa
     return v * (pelvis_speed / v[base_xz[0]])
 
 
-def build_walking_diagram(scenario: Scenario, *, meshcat=None):
-    """Builds the VLS walking diagram; returns (diagram, WalkingHandles).
+@dataclass
+class WalkingPlant:
+    """The plant part of the walking diagram (see :func:`add_walking_plant`)."""
 
-    meshcat: a pydrake.geometry.Meshcat to visualize (and record) on, or None.
+    plant: object
+    scene_graph: object
+    humanoid: object
+    # The fixed target object (a welded visible cube) and its pose X_WR.
+    target_body: object
+    X_WR: RigidTransform
+    # Joint names whose actuators use Drake's implicit joint PD (the
+    # controller drives their desired state); empty in the paper mode.
+    posture_pd_joints: tuple = ()
+
+
+def add_walking_plant(builder, scenario: Scenario) -> WalkingPlant:
+    """Adds the finalized plant of a scenario to builder: ground, humanoid, target, joint PDs.
+
+    The plant and scene graph (discrete, the scenario's contact
+    approximation), the ground, the humanoid, the fixed target object, and
+    Drake's implicit joint PD gains that the scenario's controller switches
+    ask for. Shared by :func:`build_walking_diagram` and the benchmarks, so
+    that a benchmark's plant is the walking plant.
     """
-    validate_scenario(scenario)
-    builder = DiagramBuilder()
-
-    # Plant and scene graph: discrete, SAP contact.
     plant_config = MultibodyPlantConfig(
         time_step=scenario.plant_time_step_s,
         discrete_contact_approximation=scenario.contact_approximation)
@@ -164,8 +181,8 @@ def build_walking_diagram(scenario: Scenario, *, meshcat=None):
                                  "vls_target_visual", np.array([0.9, 0.1, 0.1, 1.0]))
 
     # Drake's implicit joint PD (augmented mode switches): posture joints at
-    # posture_pd gains, both hips at trunk gains (trunk_upright). The
-    # controller drives the desired state.
+    # posture_pd gains, both hips at trunk gains (trunk_upright), both knees
+    # (swing_knee_pd). The controller drives the desired state.
     ctrl = scenario.controller
     pd_gains = {}
     if ctrl.uses("posture_pd"):
@@ -179,9 +196,26 @@ def build_walking_diagram(scenario: Scenario, *, meshcat=None):
             pd_gains[name] = PdControllerGains(p=ctrl.knee_pd_kp, d=ctrl.knee_pd_kd)
     for name, gains in pd_gains.items():
         plant.GetJointActuatorByName(name, humanoid.model_instance).set_controller_gains(gains)
-    posture_joints = tuple(pd_gains)
 
     plant.Finalize()
+    return WalkingPlant(plant=plant, scene_graph=scene_graph, humanoid=humanoid,
+                        target_body=target_body, X_WR=X_WR, posture_pd_joints=tuple(pd_gains))
+
+
+def build_walking_diagram(scenario: Scenario, *, meshcat=None):
+    """Builds the VLS walking diagram; returns (diagram, WalkingHandles).
+
+    meshcat: a pydrake.geometry.Meshcat to visualize (and record) on, or None.
+    """
+    validate_scenario(scenario)
+    builder = DiagramBuilder()
+
+    # Plant, scene graph and models (ground, humanoid, target, joint PDs), finalized.
+    walking_plant = add_walking_plant(builder, scenario)
+    plant, scene_graph = walking_plant.plant, walking_plant.scene_graph
+    humanoid, target_body = walking_plant.humanoid, walking_plant.target_body
+    X_WR, posture_joints = walking_plant.X_WR, walking_plant.posture_pd_joints
+    ctrl = scenario.controller
     initial_state = _initial_state(plant, humanoid, scenario)
 
     # Pose sensor: target pose in the head camera frame (eq. 30's H_T_R).
@@ -249,6 +283,12 @@ def build_walking_diagram(scenario: Scenario, *, meshcat=None):
         logger = LogVectorOutput(port, builder, publish_period=period)
         logger.set_name(f"{name}_logger")
         loggers[name] = logger
+    if posture_joints:
+        # The desired [q; v] that Drake's joint PDs track (actuator order).
+        logger = LogVectorOutput(controller.GetOutputPort("pd_desired_state"), builder,
+                                 publish_period=period)
+        logger.set_name("pd_desired_state_logger")
+        loggers["pd_desired_state"] = logger
     if "drm_monitor" in extras:
         logger = LogVectorOutput(extras["drm_monitor"].GetOutputPort("drm_vector"), builder,
                                  publish_period=scenario.drm_monitor.period_s)

@@ -265,3 +265,25 @@ def test_paper_law_alone_falls_and_the_augmented_law_walks():
     code, short = _walk("short_steps", 6.0)
     assert code == 0 and not short["fell"] and short["steps"] >= 10
     assert 0.10 < np.mean(short["step_lengths_m"][3:]) < 0.20
+
+
+def test_replayed_plant_inputs_reproduce_the_walk():
+    """bench_walk's "same walk" reference: the walking plant (add_walking_plant) fed
+    the logged actuation and PD desired state from C++ sources ends exactly where the
+    closed-loop walk ends, so the benchmark compares the diagram with the plant doing
+    the same contact work; this also checks that a logger publishing at t logs what
+    the plant's step at t reads."""
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    result = subprocess.run(
+        [sys.executable, str(root / "benchmarks" / "bench_walk.py"), "--duration", "0.6"],
+        capture_output=True, text=True, timeout=300, cwd=root)
+    assert result.returncode == 0, result.stderr
+    match = re.search(r"plant alone, same walk\s*:\s*([\d.]+) s simulated.*final state off by (\S+)\)",
+                      result.stdout)
+    assert match, result.stdout
+    assert float(match.group(1)) == pytest.approx(0.6)
+    assert float(match.group(2)) == 0.0
+    assert "ratio plant same walk / whole diagram" in result.stdout
