@@ -130,6 +130,10 @@ class GaitConfig:
     # Update period of the gait-state system [s]: the paper's 3 ms sampling
     # (also the controller's period, so t1 is known at every control update).
     period_s: float = 3.0e-3
+    # The landing foot's share of the two feet's normal force at or above
+    # which the legs exchange (weight transfer; the paper does not say when
+    # the roles swap between VI' and VII; systems/gait_state.py).
+    exchange_load_share: float = 0.5
 
 
 @dataclass
@@ -156,7 +160,11 @@ class Scenario:
     description: str = ""
     # Discrete time step of the MultibodyPlant [s] (SAP contact solver).
     plant_time_step_s: float = 1.0e-3
-    # Discrete contact approximation of the plant ("sap" per the contracts).
+    # Discrete contact approximation of the plant: "sap" (the default),
+    # "lagged" (friction bounded by the normal force at the start of each
+    # step, so a touchdown impact carries almost no friction, as the paper's
+    # normal-only inelastic impact; lagged_contact.yaml), "similar", or
+    # "tamsi" (deprecated in Drake).
     contact_approximation: str = "sap"
     # Coulomb friction coefficient between the soles and the ground (paper: 0.7).
     ground_friction: float = 0.7
@@ -260,6 +268,7 @@ def validate_scenario(scenario: Scenario) -> Scenario:
     _require(g.period_s > 0, "gait.period_s", "must be > 0")
     _require(g.slip_speed_epsilon_mps > 0, "gait.slip_speed_epsilon_mps", "must be > 0")
     _require(g.min_normal_force_n > 0, "gait.min_normal_force_n", "must be > 0")
+    _require(0 < g.exchange_load_share <= 1, "gait.exchange_load_share", "must be in (0, 1]")
     _require(s.fall.check_period_s > 0, "fall.check_period_s", "must be > 0")
     _require(s.logging.log_period_s > 0, "logging.log_period_s", "must be > 0")
     _require(s.logging.meshcat_period_s > 0, "logging.meshcat_period_s", "must be > 0")

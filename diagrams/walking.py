@@ -237,7 +237,8 @@ def build_walking_diagram(scenario: Scenario, *, meshcat=None):
             slip_speed_epsilon=gait.slip_speed_epsilon_mps,
             min_normal_force=gait.min_normal_force_n,
             initial_support_side=gait.initial_support_side,
-            period=gait.period_s)))
+            period=gait.period_s,
+            exchange_load_share=gait.exchange_load_share)))
     builder.Connect(plant.get_contact_results_output_port(),
                     gait_state.GetInputPort("contact_results"))
     builder.Connect(plant.get_state_output_port(), gait_state.GetInputPort("state"))

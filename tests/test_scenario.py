@@ -10,7 +10,12 @@ from diagrams.scenario import (
     SCENARIO_DIR, Scenario, ScenarioError, dump_scenario, load_scenario,
     load_scenario_from_string)
 
-SHIPPED = ("default", "high_gain", "middle_gain", "low_gain", "paper_exact", "short_steps")
+SHIPPED = tuple(sorted(path.stem for path in SCENARIO_DIR.glob("*.yaml")))
+
+
+def test_the_documented_scenarios_are_shipped():
+    assert set(SHIPPED) >= {"default", "high_gain", "middle_gain", "low_gain", "paper_exact",
+                            "short_steps", "lagged_contact"}
 
 
 @pytest.mark.parametrize("name", SHIPPED)
@@ -70,6 +75,8 @@ def test_every_field_is_commented():
     ("plant_time_step_s: -0.001", "plant_time_step_s"),
     ("controller: {swing_knee_extend_reference: hips}", "controller.swing_knee_extend_reference"),
     ("controller: {swing_ankle_kp: -1.0}", "controller.swing_ankle_kp"),
+    ("gait: {exchange_load_share: 1.5}", "gait.exchange_load_share"),
+    ("gait: {exchange_load_share: 0}", "gait.exchange_load_share"),
 ])
 def test_bad_scenarios_name_the_key(text, key):
     with pytest.raises(ScenarioError) as info:

@@ -287,3 +287,33 @@ def test_replayed_plant_inputs_reproduce_the_walk():
     assert float(match.group(1)) == pytest.approx(0.6)
     assert float(match.group(2)) == 0.0
     assert "ratio plant same walk / whole diagram" in result.stdout
+
+
+def test_gait_parameters_reach_the_gait_state_system():
+    from diagrams.scenario import load_scenario_from_string
+
+    scenario = load_scenario_from_string(
+        "gait: {exchange_load_share: 0.7, slip_speed_epsilon_mps: 0.02, min_normal_force_n: 7.0}\n")
+    _, handles = build_walking_diagram(scenario)
+    params = handles.gait_state.params
+    assert (params.exchange_load_share, params.slip_speed_epsilon, params.min_normal_force) == (
+        0.7, 0.02, 7.0)
+
+
+def test_lagged_contact_lets_the_landing_foot_slide():
+    """The first touchdown (t ~ 0.68 s): with Drake's lagged approximation the
+    friction of the impact step is bounded by the normal force before it (zero),
+    so the landing foot slides flat on the ground (VI, as after the paper's
+    normal-only impact); with SAP, friction acts during the impact and the foot
+    sticks as it turns flat (no VI). Same walker, same first 0.8 s otherwise."""
+    from systems.gait_state import STATE_CODES
+
+    codes = {}
+    for name in ("lagged_contact", "high_gain"):
+        _, _, _, _, logs = _simulate(name, 0.8)
+        codes[name] = set(np.round(logs["gait_vector"].data()[0]).astype(int))
+    assert STATE_CODES["VI"] in codes["lagged_contact"]
+    assert STATE_CODES["VI"] not in codes["high_gain"]
+    # Both land on an edge first while the support pivots on its toe (IV).
+    assert STATE_CODES["IV"] in codes["lagged_contact"]
+    assert STATE_CODES["IV"] in codes["high_gain"]
