@@ -248,6 +248,9 @@ def validate_scenario(scenario: Scenario) -> Scenario:
                  "knee PDs)")
     _require(c.swing_foot_duration_s > 0, "controller.swing_foot_duration_s", "must be > 0")
     _require(c.swing_foot_clearance_m >= 0, "controller.swing_foot_clearance_m", "must be >= 0")
+    _require(c.swing_foot_vertical_profile in ("sin", "sin2"),
+             "controller.swing_foot_vertical_profile", "must be 'sin' or 'sin2'")
+    _require(c.swing_foot_lift_delay_s >= 0, "controller.swing_foot_lift_delay_s", "must be >= 0")
     _require(c.push_off_torque_nm >= 0, "controller.push_off_torque_nm", "must be >= 0")
     _require(c.swing_push_off_phase >= 0, "controller.swing_push_off_phase", "must be >= 0")
     _require(c.swing_ankle_max_nm >= 0, "controller.swing_ankle_max_nm", "must be >= 0")

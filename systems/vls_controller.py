@@ -87,7 +87,7 @@ DESIRED_HEAD_RULES = ("fixed", "advancing", "ahead_of_support_foot", "advancing_
 CONTROLLER_MODES = ("paper", "augmented")
 HIP_FEEDFORWARD_DIRECTIONS = ("flexion", "extension")
 SWING_KNEE_EXTEND_REFERENCES = ("support_foot", "pelvis")
-SOLE_TORQUE_LOADS = ("weight", "measured")
+SOLE_TORQUE_LOADS = ("weight", "measured", "lesser")
 
 
 @dataclass
@@ -230,6 +230,18 @@ class VlsControllerConfig:
     # a passive knee then buckles under the weight and the robot falls
     # (measured).
     swing_knee_extend_when_loaded: bool = False
+    # With swing_knee_pd: the knee target of a loaded landing leg
+    # (swing_knee_extend_when_loaded) and, for landing_knee_duration_s after
+    # t1, of the new support knee (support_knee_straight) [rad], instead of
+    # 0 (straight, against the knee's limit). A slightly flexed, PD-compliant
+    # knee takes the landing's load over tens of ms (the human "loading
+    # response"), where a straight leg stops the body's fall in ~2 ms and
+    # redirects the centre of mass upward (measured: vz -0.15 -> +0.16 m/s,
+    # the trailing toe unloads). 0 = straight (the current behaviour).
+    landing_knee_flexion_rad: float = 0.0
+    # How long after t1 the new support knee's target stays at
+    # landing_knee_flexion_rad [s].
+    landing_knee_duration_s: float = 0.0
     # With swing_knee_pd: hold the support knee at 0 (straight, against its
     # limit) instead of leaving it free. The issue's lead: the paper's robot
     # probably walks upright on nearly straight knees.
@@ -297,6 +309,35 @@ class VlsControllerConfig:
     # Depth below the standing ankle height of the target after the swing,
     # so that the foot is pressed onto the ground [m].
     swing_foot_press_m: float = 0.01
+    # Vertical profile of the swing-foot path: "sin" (clearance sin(pi s),
+    # then a step of swing_foot_press_m down at s = 1: the ankle target
+    # arrives moving down at pi clearance / duration) or "sin2" (clearance
+    # sin^2(pi s) - press (1 - cos(pi s)) / 2: the target arrives with zero
+    # vertical speed and reaches the press depth continuously, a gentle
+    # touchdown).
+    swing_foot_vertical_profile: str = "sin"
+    # Lift-off delay [s]: the swing-foot path (and the new support's push-off
+    # clock) start this long after t1; meanwhile the swing (trailing) hip and
+    # knee hold their own sampled state (passive, as a loaded swing leg), so
+    # that the trailing toe stays on the ground and the double support (VII)
+    # lasts. 0 = the path starts at t1.
+    swing_foot_lift_delay_s: float = 0.0
+    # With swing_foot_lift_delay_s > 0: during the delay, push_off_torque_nm
+    # of plantarflexion on the trailing (swing) ankle while that foot touches
+    # the ground (the push-off continues through the double support, as the
+    # human trailing leg's does), instead of no torque (the law gives the
+    # swing ankle none).
+    trailing_push_off: bool = False
+    # Plantarflexion of trailing_push_off [N·m]; negative = push_off_torque_nm.
+    # The trailing toe carries part of the weight through the double support
+    # only if the trailing leg lengthens as the body vaults over the landing
+    # leg: ~0.5 W x the toe's 0.18 m lever ~ 55 N m (humans: ~1.5 N m/kg).
+    trailing_push_off_torque_nm: float = -1.0
+    # With swing_foot_lift_delay_s > 0: during the delay the trailing knee's
+    # target is 0 (straight, held as the support knee is) instead of its own
+    # sampled state, so that the trailing push-off lengthens the leg rather
+    # than buckling the knee.
+    trailing_knee_straight: bool = False
     # Switch (augmented mode only): push-off. From swing_push_off_phase *
     # swing_foot_duration_s after t1 (late in the swing), or while the support
     # foot already pivots on its toe, push_off_torque_nm of plantarflexion is
@@ -337,6 +378,8 @@ class VlsControllerConfig:
     # so a torque within the whole weight's reach rotates it about its heel:
     # measured, it then stays on its heel ("support_heel_only") instead of
     # rolling flat, and the old support toe leaves the ground first.
+    # "lesser": the lesser of the two (the measured load, but never more than
+    # the weight: the landing impact's several-kN peak does not open the clip).
     sole_torque_load: str = "weight"
     # Switch (augmented mode only): the controller accepts a leg exchange of
     # the gait-state system (new support side, t1) only when the new support
@@ -554,6 +597,12 @@ class VlsController(ProjectLeafSystem):
                 rows, nu + rows,
                 np.array([self._joints[name].position_start() for name in names], dtype=int),
                 np.array([nq + self._joints[name].velocity_start() for name in names], dtype=int))
+        # x indices of each side's hip and knee (q, v).
+        self._joint_state_index = {
+            (side, joint): (self._joints[f"{side}_{joint}"].position_start(),
+                            nq + self._joints[f"{side}_{joint}"].velocity_start())
+            for side in ("left", "right") for joint in ("hip", "knee")
+            if f"{side}_{joint}" in self._joints}
         # x indices of each hip's (q, v), for the trunk_upright target.
         self._hip_state_index = {
             side: (self._joints[f"{side}_hip"].position_start(),
@@ -714,15 +763,25 @@ class VlsController(ProjectLeafSystem):
         if "ankle_within_sole" in active:
             row = self._rows[support, "ankle"]
             low, high = self._ankle_limits
-            if c.sole_torque_load == "measured":
+            if c.sole_torque_load in ("measured", "lesser"):
                 evidence = report.evidence.get(support) if report.evidence else None
                 load = max(evidence.normal_force, 0.0) if evidence is not None else 0.0
+                if c.sole_torque_load == "lesser":
+                    load = min(load, self._weight)
                 low, high = low * load / self._weight, high * load / self._weight
             u[row] = float(clip_scalar(u[row], low, high))
 
         if "support_push_off" in active and (
-                toe_pivot or t - t1 >= c.swing_push_off_phase * c.swing_foot_duration_s):
+                toe_pivot or t - t1 >= c.swing_foot_lift_delay_s
+                + c.swing_push_off_phase * c.swing_foot_duration_s):
             u[self._rows[support, "ankle"]] += c.push_off_torque_nm
+        if ("support_push_off" in active and c.trailing_push_off
+                and t - t1 < c.swing_foot_lift_delay_s):
+            evidence = report.evidence.get(swing) if report.evidence else None
+            if evidence is not None and evidence.in_contact:
+                u[self._rows[swing, "ankle"]] += (
+                    c.push_off_torque_nm if c.trailing_push_off_torque_nm < 0
+                    else c.trailing_push_off_torque_nm)
 
         if "swing_ankle_level" in active:
             evidence = report.evidence.get(swing) if report.evidence else None
@@ -763,14 +822,18 @@ class VlsController(ProjectLeafSystem):
         c = self._config
         landing_x = pelvis_x + c.swing_foot_landing_ahead_m + c.swing_foot_speed_gain_s * (
             pelvis_speed - c.foot_placement_reference_speed_mps)
-        phase = elapsed / c.swing_foot_duration_s
+        phase = (elapsed - c.swing_foot_lift_delay_s) / c.swing_foot_duration_s
         if phase >= 1.0:
             return np.array([landing_x, self._ankle_standing_height - c.swing_foot_press_m])
         phase = max(phase, 0.0)
         blend = 0.5 * (1.0 - math.cos(math.pi * phase))
+        if c.swing_foot_vertical_profile == "sin2":
+            z = (c.swing_foot_clearance_m * math.sin(math.pi * phase) ** 2
+                 - c.swing_foot_press_m * blend)
+        else:
+            z = c.swing_foot_clearance_m * math.sin(math.pi * phase)
         return np.array([start_x + blend * (landing_x - start_x),
-                         self._ankle_standing_height
-                         + c.swing_foot_clearance_m * math.sin(math.pi * phase)])
+                         self._ankle_standing_height + z])
 
     def leg_inverse_kinematics(self, p_hip_xz: np.ndarray, p_ankle_xz: np.ndarray,
                                pelvis_pitch: float) -> tuple[float, float]:
@@ -861,7 +924,8 @@ class VlsController(ProjectLeafSystem):
             if c.support_knee_straight and (c.support_knee_straight_on_toe
                                             or not support_toe_pivot):
                 row = self._rows[support_side, "knee"]
-                desired[row] = 0.0
+                desired[row] = (c.landing_knee_flexion_rad
+                                if t - t1 < c.landing_knee_duration_s else 0.0)
                 desired[nu + row] = 0.0
             swing = "left" if support_side == "right" else "right"
             load = swing_load if swing_load is not None else 0.0
@@ -882,15 +946,28 @@ class VlsController(ProjectLeafSystem):
             if flexing and load < c.swing_knee_unload_fraction * self._weight:
                 desired[row] = c.swing_knee_flexion_rad
                 desired[nu + row] = 0.0
-            elif (c.swing_knee_extend and not flexing) or (
-                    c.swing_knee_extend_when_loaded
-                    and load >= c.swing_knee_unload_fraction * self._weight):
+            elif c.swing_knee_extend_when_loaded and load >= (
+                    c.swing_knee_unload_fraction * self._weight):
+                desired[row] = c.landing_knee_flexion_rad
+                desired[nu + row] = 0.0
+            elif c.swing_knee_extend and not flexing:
                 desired[row] = 0.0
                 desired[nu + row] = 0.0
         if "swing_foot_trajectory" in active:
             swing = "left" if support_side == "right" else "right"
             load = swing_load if swing_load is not None else 0.0
-            if load < c.swing_knee_unload_fraction * self._weight:
+            if t - t1 < c.swing_foot_lift_delay_s:
+                # Lift-off delay: the trailing leg's hip and knee are passive.
+                for joint in ("hip", "knee"):
+                    row = self._rows[swing, joint]
+                    q_index, v_index = self._joint_state_index[swing, joint]
+                    desired[row] = x[q_index]
+                    desired[nu + row] = x[v_index]
+                if c.trailing_knee_straight:
+                    row = self._rows[swing, "knee"]
+                    desired[row] = 0.0
+                    desired[nu + row] = 0.0
+            elif load < c.swing_knee_unload_fraction * self._weight:
                 hip, knee, hip_rate, knee_rate = self.swing_foot_joint_targets(
                     swing, t - t1, swing_start_x)
                 for joint, angle, rate in (("hip", hip, hip_rate), ("knee", knee, knee_rate)):

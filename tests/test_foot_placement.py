@@ -306,3 +306,77 @@ def test_support_push_off(free_model, elapsed, toe_pivot, expected):
         0.8 * weight * (humanoid.p_FootToe[0] if u[False][row] > 0 else -humanoid.p_FootHeel[0]))
     assert u[True][row] - u[False][row] == pytest.approx(expected, abs=1e-9)
     assert np.allclose(np.delete(u[True] - u[False], row), 0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("profile,delay,elapsed", [
+    ("sin2", 0.0, 0.1), ("sin2", 0.0, 0.3), ("sin", 0.05, 0.15), ("sin2", 0.05, 0.35)])
+def test_swing_foot_vertical_profile_and_lift_delay(free_model, profile, delay, elapsed):
+    """sin2: z = clearance sin^2(pi s) - press (1 - cos(pi s)) / 2; the delay shifts s."""
+    plant, humanoid, _ = free_model
+    context = _stance(plant, humanoid)
+    start = _ankle_xz(plant, context, "left")
+    config = VlsControllerConfig(**TRAJECTORY, swing_foot_vertical_profile=profile,
+                                 swing_foot_lift_delay_s=delay)
+    controller, c = _evaluate(free_model, config, context, elapsed)
+    desired = controller.GetOutputPort("pd_desired_state").Eval(c)
+    pelvis_x = plant.EvalBodyPoseInWorld(context, plant.GetBodyByName("waist")).translation()[0]
+    landing = pelvis_x + 0.2 + 0.1 * (0.0 - 0.5)
+    height = _standing_ankle_height(plant, humanoid)
+    s = (elapsed - delay) / 0.4
+    blend = 0.5 * (1.0 - math.cos(math.pi * s))
+    z = (0.06 * math.sin(math.pi * s) ** 2 - 0.01 * blend if profile == "sin2"
+         else 0.06 * math.sin(math.pi * s))
+    expected = np.array([start[0] + blend * (landing - start[0]), height + z])
+    moved = _stance(plant, humanoid)
+    for joint in ("left_hip", "left_knee"):
+        plant.GetJointByName(joint).set_angle(
+            moved, desired[plant.GetJointActuatorByName(joint).input_start()])
+    np.testing.assert_allclose(_ankle_xz(plant, moved, "left"), expected, atol=1e-9)
+
+
+def test_lift_delay_holds_the_trailing_leg_and_its_push_off(free_model):
+    """Within the delay: swing hip and knee targets = their own state; trailing push-off."""
+    plant, humanoid, _ = free_model
+    context = _stance(plant, humanoid)
+    base = dict(TRAJECTORY, support_push_off=True, push_off_torque_nm=7.0,
+                swing_push_off_phase=0.6, swing_foot_lift_delay_s=0.05)
+    nu = plant.num_actuators()
+    ankle = plant.GetJointActuatorByName("left_ankle").input_start()
+    for trailing in (False, True):
+        config = VlsControllerConfig(**base, trailing_push_off=trailing)
+        controller, c = _evaluate(free_model, config, context, 0.03, swing_load=100.0)
+        desired = controller.GetOutputPort("pd_desired_state").Eval(c)
+        for joint in ("left_hip", "left_knee"):
+            row = plant.GetJointActuatorByName(joint).input_start()
+            assert desired[row] == pytest.approx(plant.GetJointByName(joint).get_angle(context))
+            assert desired[nu + row] == pytest.approx(0.0)
+        u = np.array(controller.GetOutputPort("actuation").Eval(c))
+        off = VlsControllerConfig(**dict(base, support_push_off=False))
+        controller, c = _evaluate(free_model, off, context, 0.03, swing_load=100.0)
+        u_off = np.array(controller.GetOutputPort("actuation").Eval(c))
+        assert u[ankle] - u_off[ankle] == pytest.approx(7.0 if trailing else 0.0, abs=1e-9)
+    # The new support's push-off clock starts after the delay too: at 0.05 + 0.6 * 0.4 s.
+    right = plant.GetJointActuatorByName("right_ankle").input_start()
+    for t, on in ((0.28, False), (0.30, True)):
+        config = VlsControllerConfig(**base)
+        controller, c = _evaluate(free_model, config, context, t)
+        u = np.array(controller.GetOutputPort("actuation").Eval(c))
+        controller, c = _evaluate(free_model, VlsControllerConfig(**dict(base, support_push_off=False)),
+                                  context, t)
+        u_off = np.array(controller.GetOutputPort("actuation").Eval(c))
+        assert u[right] - u_off[right] == pytest.approx(7.0 if on else 0.0, abs=1e-9)
+
+
+def test_landing_knee_flexion(free_model):
+    """landing_knee_flexion_rad: the loaded landing knee and, early, the new support knee."""
+    plant, humanoid, _ = free_model
+    context = _stance(plant, humanoid)
+    config = VlsControllerConfig(**TRAJECTORY, swing_knee_extend_when_loaded=True,
+                                 landing_knee_flexion_rad=0.15, landing_knee_duration_s=0.1)
+    left = plant.GetJointActuatorByName("left_knee").input_start()
+    right = plant.GetJointActuatorByName("right_knee").input_start()
+    for t, support_target in ((0.05, 0.15), (0.2, 0.0)):
+        controller, c = _evaluate(free_model, config, context, t, swing_load=400.0)
+        desired = controller.GetOutputPort("pd_desired_state").Eval(c)
+        assert desired[left] == pytest.approx(0.15)
+        assert desired[right] == pytest.approx(support_target)
