@@ -251,6 +251,10 @@ def validate_scenario(scenario: Scenario) -> Scenario:
     _require(c.swing_foot_vertical_profile in ("sin", "sin2"),
              "controller.swing_foot_vertical_profile", "must be 'sin' or 'sin2'")
     _require(c.swing_foot_lift_delay_s >= 0, "controller.swing_foot_lift_delay_s", "must be >= 0")
+    _require(0 <= c.swing_foot_reach_fraction < 1, "controller.swing_foot_reach_fraction",
+             "must be in [0, 1)")
+    _require(c.sole_heel_torque_fraction <= 1, "controller.sole_heel_torque_fraction",
+             "must be <= 1 (negative: sole_torque_fraction)")
     _require(c.push_off_torque_nm >= 0, "controller.push_off_torque_nm", "must be >= 0")
     _require(c.swing_push_off_phase >= 0, "controller.swing_push_off_phase", "must be >= 0")
     _require(c.swing_ankle_max_nm >= 0, "controller.swing_ankle_max_nm", "must be >= 0")

@@ -316,6 +316,15 @@ class VlsControllerConfig:
     # vertical speed and reaches the press depth continuously, a gentle
     # touchdown).
     swing_foot_vertical_profile: str = "sin"
+    # Reach limit of the landing point (0 = off): the landing point is at
+    # most as far ahead of the swing hip as a leg of swing_foot_reach_fraction
+    # x (thigh + shank) reaches at the target's height, so that the landing
+    # leg arrives with its knee bent and its ankle on the path (with "sin2":
+    # zero vertical speed) instead of straight, out of reach, the foot then
+    # carried down by the falling hip (measured: the swing knee is ~0.01 rad
+    # at touchdown and the foot lands at the pelvis's -0.2 m/s). The point
+    # moves forward as the hip falls, so the foot arrives sliding forward.
+    swing_foot_reach_fraction: float = 0.0
     # Lift-off delay [s]: the swing-foot path (and the new support's push-off
     # clock) start this long after t1; meanwhile the swing (trailing) hip and
     # knee hold their own sampled state (passive, as a loaded swing leg), so
@@ -371,6 +380,14 @@ class VlsControllerConfig:
     ankle_within_sole: bool = False
     # Safety fraction f of ankle_within_sole, in (0, 1].
     sole_torque_fraction: float = 0.8
+    # The fraction on the heel side (dorsiflexion, COP toward the heel) of
+    # ankle_within_sole, in [0, 1]; negative = sole_torque_fraction. Reason
+    # for a smaller one: after each exchange the law's dorsiflexion (the
+    # centre of mass still behind the new support ankle) sits at the heel-side
+    # clip while the foot carries less than the weight, and the foot rocks
+    # onto its heel, toe up to 0.1 rad, for 60-190 ms (support_heel_only,
+    # measured).
+    sole_heel_torque_fraction: float = -1.0
     # The load W of ankle_within_sole: "weight" (the whole robot's weight)
     # or "measured" (the normal force the ground puts on the support foot
     # now, from gait_report's contact evidence). Reason for "measured": right
@@ -573,7 +590,9 @@ class VlsController(ProjectLeafSystem):
         self._hip_sign = -1.0 if config.hip_feedforward_positive == "flexion" else 1.0
         # Support-ankle torque limits of ankle_within_sole [N·m].
         f = config.sole_torque_fraction * self._weight
-        self._ankle_limits = (-f * self._heel_distance, f * self._toe_distance)
+        f_heel = (config.sole_heel_torque_fraction if config.sole_heel_torque_fraction >= 0
+                  else config.sole_torque_fraction) * self._weight
+        self._ankle_limits = (-f_heel * self._heel_distance, f * self._toe_distance)
         # Rotation of Sigma_Hd in the world (its pitch is a fixed world value).
         self._R_WHd = RotationMatrix.MakeYRotation(config.desired_head_pitch_rad)
         # Actuator rows per side and joint; all actuator rows and the indices
@@ -817,11 +836,18 @@ class VlsController(ProjectLeafSystem):
         return np.array([p[0], p[2]])
 
     def swing_foot_target(self, elapsed: float, start_x: float, pelvis_x: float,
-                          pelvis_speed: float) -> np.ndarray:
-        """Desired world (x, z) of the swing ankle, elapsed [s] after t1 (swing_foot_trajectory)."""
+                          pelvis_speed: float, p_hip_xz: np.ndarray | None = None) -> np.ndarray:
+        """Desired world (x, z) of the swing ankle, elapsed [s] after t1 (swing_foot_trajectory).
+
+        p_hip_xz: the swing hip's world (x, z), for swing_foot_reach_fraction.
+        """
         c = self._config
         landing_x = pelvis_x + c.swing_foot_landing_ahead_m + c.swing_foot_speed_gain_s * (
             pelvis_speed - c.foot_placement_reference_speed_mps)
+        if c.swing_foot_reach_fraction > 0.0 and p_hip_xz is not None:
+            reach = c.swing_foot_reach_fraction * sum(self._leg_lengths)
+            dz = p_hip_xz[1] - (self._ankle_standing_height - c.swing_foot_press_m)
+            landing_x = min(landing_x, p_hip_xz[0] + math.sqrt(max(reach * reach - dz * dz, 0.0)))
         phase = (elapsed - c.swing_foot_lift_delay_s) / c.swing_foot_duration_s
         if phase >= 1.0:
             return np.array([landing_x, self._ankle_standing_height - c.swing_foot_press_m])
@@ -877,12 +903,12 @@ class VlsController(ProjectLeafSystem):
         v_hip = self._plant.EvalBodySpatialVelocityInWorld(
             self._plant_context, thigh).translational()[[0, 2]]
         now = self.leg_inverse_kinematics(
-            p_hip, self.swing_foot_target(elapsed, start_x, pelvis_x, pelvis_speed), pitch)
+            p_hip, self.swing_foot_target(elapsed, start_x, pelvis_x, pelvis_speed, p_hip), pitch)
         dt = 1e-3
         later = self.leg_inverse_kinematics(
             p_hip + dt * v_hip,
             self.swing_foot_target(elapsed + dt, start_x, pelvis_x + dt * pelvis_speed,
-                                   pelvis_speed), pitch + dt * pitch_rate)
+                                   pelvis_speed, p_hip + dt * v_hip), pitch + dt * pitch_rate)
         return np.array([now[0], now[1], (later[0] - now[0]) / dt, (later[1] - now[1]) / dt])
 
     def _swing_leg_mask(self, chain, swing: str) -> np.ndarray:

@@ -200,11 +200,12 @@ def _flat_posture(plant, humanoid):
     return context
 
 
-@pytest.mark.parametrize("load_rule,support_load", [
-    ("weight", 600.0), ("measured", 200.0), ("measured", 50.0)])
+@pytest.mark.parametrize("load_rule,support_load,heel_fraction", [
+    ("weight", 600.0, -1.0), ("measured", 200.0, -1.0), ("measured", 50.0, -1.0),
+    ("lesser", 200.0, -1.0), ("lesser", 2000.0, -1.0), ("weight", 600.0, 0.3)])
 @pytest.mark.parametrize("pull", [+1.0, -1.0])
-def test_ankle_within_sole_limits(free_model, load_rule, support_load, pull):
-    """The support ankle torque is clipped to -W' heel f .. W' toe f (W' = weight or load)."""
+def test_ankle_within_sole_limits(free_model, load_rule, support_load, heel_fraction, pull):
+    """The support ankle torque is clipped to -W' heel f_h .. W' toe f (W' = weight or load)."""
     plant, humanoid, _ = free_model
     context = _flat_posture(plant, humanoid)
     weight = _total_weight(plant, humanoid)
@@ -212,7 +213,7 @@ def test_ankle_within_sole_limits(free_model, load_rule, support_load, pull):
     # A head target far ahead (pull = +1) or behind (-1): a large ankle demand either way.
     common = dict(mode="augmented", kp=[20.0, 5000.0, 0.0], desired_head_rule="fixed",
                   desired_head_lead_m=pull * 0.5, sole_torque_fraction=0.8,
-                  sole_torque_load=load_rule,
+                  sole_torque_load=load_rule, sole_heel_torque_fraction=heel_fraction,
                   hip_feedforward_amplitude_nm=0.0, waist_feedforward_amplitude_nm=0.0)
     row = plant.GetJointActuatorByName("right_ankle").input_start()
     u = {}
@@ -226,8 +227,9 @@ def test_ankle_within_sole_limits(free_model, load_rule, support_load, pull):
         controller.GetInputPort("gait_report").FixValue(c, AbstractValue.Make(report))
         controller.ExecuteInitializationEvents(c)
         u[clip] = controller.GetOutputPort("actuation").Eval(c)[row]
-    load = weight if load_rule == "weight" else support_load
-    low = -load * heel * 0.8
+    load = {"weight": weight, "measured": support_load,
+            "lesser": min(support_load, weight)}[load_rule]
+    low = -load * heel * (0.8 if heel_fraction < 0 else heel_fraction)
     high = load * toe * 0.8
     assert abs(u[False]) > max(-low, high)  # the demand is beyond the sole's reach
     assert u[True] == pytest.approx(np.clip(u[False], low, high), abs=1e-9)
@@ -380,3 +382,26 @@ def test_landing_knee_flexion(free_model):
         desired = controller.GetOutputPort("pd_desired_state").Eval(c)
         assert desired[left] == pytest.approx(0.15)
         assert desired[right] == pytest.approx(support_target)
+
+
+def test_swing_foot_reach_fraction_limits_the_landing_point(free_model):
+    """The landing point is at most reach x (thigh + shank) from the hip at the target height."""
+    plant, humanoid, _ = free_model
+    context = _stance(plant, humanoid)
+    config = VlsControllerConfig(**dict(TRAJECTORY, swing_foot_landing_ahead_m=0.6),
+                                 swing_foot_reach_fraction=0.97)
+    controller, c = _evaluate(free_model, config, context, 0.5)
+    desired = controller.GetOutputPort("pd_desired_state").Eval(c)
+    moved = _stance(plant, humanoid)
+    for joint in ("left_hip", "left_knee"):
+        plant.GetJointByName(joint).set_angle(
+            moved, desired[plant.GetJointActuatorByName(joint).input_start()])
+    hip = plant.GetJointByName("left_hip").frame_on_child().CalcPoseInWorld(context).translation()
+    ankle = _ankle_xz(plant, moved, "left")
+    lengths = controller._leg_lengths  # thigh, shank: joint axis to joint axis
+    height = _standing_ankle_height(plant, humanoid)
+    assert ankle[1] == pytest.approx(height - 0.01, abs=1e-9)
+    assert math.hypot(ankle[0] - hip[0], ankle[1] - hip[2]) == pytest.approx(
+        0.97 * sum(lengths), abs=1e-9)
+    # The knee is bent (the point is in reach).
+    assert desired[plant.GetJointActuatorByName("left_knee").input_start()] > 0.1
