@@ -271,6 +271,16 @@ class VlsControllerConfig:
     swing_ankle_level: bool = False
     # Desired toe-up angle of the swing sole [rad] (0 = level).
     swing_foot_toe_up_rad: float = 0.0
+    # With swing_ankle_level: while the swing foot touches with its heel only,
+    # a torque -swing_ankle_heel_contact_kd x (the foot's toe-down pitch
+    # rate) on the swing ankle (clipped to +-swing_ankle_max_nm) slows the
+    # foot's roll to flat, as the human dorsiflexors lower the forefoot after
+    # heel strike. Reason: measured, the foot rolls flat in ~20 ms at
+    # 2-3 rad/s after a heel-first landing and its toe slaps down, which
+    # puts ~0.77 of the load on it within one 3 ms sample, before a flat
+    # sample (VI / VI') can be seen. 0 = off (the ankle is free once the
+    # foot touches).
+    swing_ankle_heel_contact_kd: float = 0.0
     # Stiffness of swing_ankle_level [N·m/rad].
     swing_ankle_kp: float = 300.0
     # Torque limit of swing_ankle_level [N·m].
@@ -811,6 +821,13 @@ class VlsController(ProjectLeafSystem):
                 tau = c.swing_ankle_kp * (-c.swing_foot_toe_up_rad - foot_pitch)
                 u[self._rows[swing, "ankle"]] += float(
                     clip_scalar(tau, -c.swing_ankle_max_nm, c.swing_ankle_max_nm))
+            elif (c.swing_ankle_heel_contact_kd > 0.0 and evidence.heel_contact
+                  and not evidence.toe_contact):
+                rate = float(self._plant.EvalBodySpatialVelocityInWorld(
+                    self._plant_context, self._foot_bodies[swing]).rotational()[1])
+                u[self._rows[swing, "ankle"]] += float(clip_scalar(
+                    -c.swing_ankle_heel_contact_kd * rate,
+                    -c.swing_ankle_max_nm, c.swing_ankle_max_nm))
 
         if self._pd_state is not None:
             q0 = discrete_state.get_value(self._q0_state)

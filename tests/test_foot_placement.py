@@ -405,3 +405,21 @@ def test_swing_foot_reach_fraction_limits_the_landing_point(free_model):
         0.97 * sum(lengths), abs=1e-9)
     # The knee is bent (the point is in reach).
     assert desired[plant.GetJointActuatorByName("left_knee").input_start()] > 0.1
+
+
+def test_swing_ankle_heel_contact_damping(free_model):
+    """Heel-only contact: the swing ankle gets -kd x the foot's toe-down pitch rate."""
+    plant, humanoid, _ = free_model
+    v = np.zeros(plant.num_velocities())
+    v[plant.GetJointByName("base_pitch").velocity_start()] = 0.5
+    context = _stance(plant, humanoid, v)
+    rate = plant.GetBodyByName("left_foot").EvalSpatialVelocityInWorld(context).rotational()[1]
+    assert abs(rate) > 0.1
+    row = plant.GetJointActuatorByName("left_ankle").input_start()
+    u = {}
+    for kd in (0.0, 10.0):
+        config = VlsControllerConfig(**TRAJECTORY, swing_ankle_level=True, swing_ankle_max_nm=100.0,
+                                     swing_ankle_heel_contact_kd=kd)
+        controller, c = _evaluate(free_model, config, context, 0.2, swing_load=50.0)
+        u[kd] = controller.GetOutputPort("actuation").Eval(c)[row]
+    assert u[10.0] - u[0.0] == pytest.approx(-10.0 * rate, abs=1e-9)
