@@ -87,7 +87,7 @@ DESIRED_HEAD_RULES = ("fixed", "advancing", "ahead_of_support_foot", "advancing_
 CONTROLLER_MODES = ("paper", "augmented")
 HIP_FEEDFORWARD_DIRECTIONS = ("flexion", "extension")
 SWING_KNEE_EXTEND_REFERENCES = ("support_foot", "pelvis")
-SOLE_TORQUE_LOADS = ("weight", "measured")
+SOLE_TORQUE_LOADS = ("weight", "measured", "lesser")
 
 
 @dataclass
@@ -230,6 +230,18 @@ class VlsControllerConfig:
     # a passive knee then buckles under the weight and the robot falls
     # (measured).
     swing_knee_extend_when_loaded: bool = False
+    # With swing_knee_pd: the knee target of a loaded landing leg
+    # (swing_knee_extend_when_loaded) and, for landing_knee_duration_s after
+    # t1, of the new support knee (support_knee_straight) [rad], instead of
+    # 0 (straight, against the knee's limit). A slightly flexed, PD-compliant
+    # knee takes the landing's load over tens of ms (the human "loading
+    # response"), where a straight leg stops the body's fall in ~2 ms and
+    # redirects the centre of mass upward (measured: vz -0.15 -> +0.16 m/s,
+    # the trailing toe unloads). 0 = straight (the current behaviour).
+    landing_knee_flexion_rad: float = 0.0
+    # How long after t1 the new support knee's target stays at
+    # landing_knee_flexion_rad [s].
+    landing_knee_duration_s: float = 0.0
     # With swing_knee_pd: hold the support knee at 0 (straight, against its
     # limit) instead of leaving it free. The issue's lead: the paper's robot
     # probably walks upright on nearly straight knees.
@@ -259,6 +271,16 @@ class VlsControllerConfig:
     swing_ankle_level: bool = False
     # Desired toe-up angle of the swing sole [rad] (0 = level).
     swing_foot_toe_up_rad: float = 0.0
+    # With swing_ankle_level: while the swing foot touches with its heel only,
+    # a torque -swing_ankle_heel_contact_kd x (the foot's toe-down pitch
+    # rate) on the swing ankle (clipped to +-swing_ankle_max_nm) slows the
+    # foot's roll to flat, as the human dorsiflexors lower the forefoot after
+    # heel strike. Reason: measured, the foot rolls flat in ~20 ms at
+    # 2-3 rad/s after a heel-first landing and its toe slaps down, which
+    # puts ~0.77 of the load on it within one 3 ms sample, before a flat
+    # sample (VI / VI') can be seen. 0 = off (the ankle is free once the
+    # foot touches).
+    swing_ankle_heel_contact_kd: float = 0.0
     # Stiffness of swing_ankle_level [N·m/rad].
     swing_ankle_kp: float = 300.0
     # Torque limit of swing_ankle_level [N·m].
@@ -297,6 +319,44 @@ class VlsControllerConfig:
     # Depth below the standing ankle height of the target after the swing,
     # so that the foot is pressed onto the ground [m].
     swing_foot_press_m: float = 0.01
+    # Vertical profile of the swing-foot path: "sin" (clearance sin(pi s),
+    # then a step of swing_foot_press_m down at s = 1: the ankle target
+    # arrives moving down at pi clearance / duration) or "sin2" (clearance
+    # sin^2(pi s) - press (1 - cos(pi s)) / 2: the target arrives with zero
+    # vertical speed and reaches the press depth continuously, a gentle
+    # touchdown).
+    swing_foot_vertical_profile: str = "sin"
+    # Reach limit of the landing point (0 = off): the landing point is at
+    # most as far ahead of the swing hip as a leg of swing_foot_reach_fraction
+    # x (thigh + shank) reaches at the target's height, so that the landing
+    # leg arrives with its knee bent and its ankle on the path (with "sin2":
+    # zero vertical speed) instead of straight, out of reach, the foot then
+    # carried down by the falling hip (measured: the swing knee is ~0.01 rad
+    # at touchdown and the foot lands at the pelvis's -0.2 m/s). The point
+    # moves forward as the hip falls, so the foot arrives sliding forward.
+    swing_foot_reach_fraction: float = 0.0
+    # Lift-off delay [s]: the swing-foot path (and the new support's push-off
+    # clock) start this long after t1; meanwhile the swing (trailing) hip and
+    # knee hold their own sampled state (passive, as a loaded swing leg), so
+    # that the trailing toe stays on the ground and the double support (VII)
+    # lasts. 0 = the path starts at t1.
+    swing_foot_lift_delay_s: float = 0.0
+    # With swing_foot_lift_delay_s > 0: during the delay, push_off_torque_nm
+    # of plantarflexion on the trailing (swing) ankle while that foot touches
+    # the ground (the push-off continues through the double support, as the
+    # human trailing leg's does), instead of no torque (the law gives the
+    # swing ankle none).
+    trailing_push_off: bool = False
+    # Plantarflexion of trailing_push_off [N·m]; negative = push_off_torque_nm.
+    # The trailing toe carries part of the weight through the double support
+    # only if the trailing leg lengthens as the body vaults over the landing
+    # leg: ~0.5 W x the toe's 0.18 m lever ~ 55 N m (humans: ~1.5 N m/kg).
+    trailing_push_off_torque_nm: float = -1.0
+    # With swing_foot_lift_delay_s > 0: during the delay the trailing knee's
+    # target is 0 (straight, held as the support knee is) instead of its own
+    # sampled state, so that the trailing push-off lengthens the leg rather
+    # than buckling the knee.
+    trailing_knee_straight: bool = False
     # Switch (augmented mode only): push-off. From swing_push_off_phase *
     # swing_foot_duration_s after t1 (late in the swing), or while the support
     # foot already pivots on its toe, push_off_torque_nm of plantarflexion is
@@ -330,6 +390,14 @@ class VlsControllerConfig:
     ankle_within_sole: bool = False
     # Safety fraction f of ankle_within_sole, in (0, 1].
     sole_torque_fraction: float = 0.8
+    # The fraction on the heel side (dorsiflexion, COP toward the heel) of
+    # ankle_within_sole, in [0, 1]; negative = sole_torque_fraction. Reason
+    # for a smaller one: after each exchange the law's dorsiflexion (the
+    # centre of mass still behind the new support ankle) sits at the heel-side
+    # clip while the foot carries less than the weight, and the foot rocks
+    # onto its heel, toe up to 0.1 rad, for 60-190 ms (support_heel_only,
+    # measured).
+    sole_heel_torque_fraction: float = -1.0
     # The load W of ankle_within_sole: "weight" (the whole robot's weight)
     # or "measured" (the normal force the ground puts on the support foot
     # now, from gait_report's contact evidence). Reason for "measured": right
@@ -337,6 +405,8 @@ class VlsControllerConfig:
     # so a torque within the whole weight's reach rotates it about its heel:
     # measured, it then stays on its heel ("support_heel_only") instead of
     # rolling flat, and the old support toe leaves the ground first.
+    # "lesser": the lesser of the two (the measured load, but never more than
+    # the weight: the landing impact's several-kN peak does not open the clip).
     sole_torque_load: str = "weight"
     # Switch (augmented mode only): the controller accepts a leg exchange of
     # the gait-state system (new support side, t1) only when the new support
@@ -530,7 +600,9 @@ class VlsController(ProjectLeafSystem):
         self._hip_sign = -1.0 if config.hip_feedforward_positive == "flexion" else 1.0
         # Support-ankle torque limits of ankle_within_sole [N·m].
         f = config.sole_torque_fraction * self._weight
-        self._ankle_limits = (-f * self._heel_distance, f * self._toe_distance)
+        f_heel = (config.sole_heel_torque_fraction if config.sole_heel_torque_fraction >= 0
+                  else config.sole_torque_fraction) * self._weight
+        self._ankle_limits = (-f_heel * self._heel_distance, f * self._toe_distance)
         # Rotation of Sigma_Hd in the world (its pitch is a fixed world value).
         self._R_WHd = RotationMatrix.MakeYRotation(config.desired_head_pitch_rad)
         # Actuator rows per side and joint; all actuator rows and the indices
@@ -554,6 +626,12 @@ class VlsController(ProjectLeafSystem):
                 rows, nu + rows,
                 np.array([self._joints[name].position_start() for name in names], dtype=int),
                 np.array([nq + self._joints[name].velocity_start() for name in names], dtype=int))
+        # x indices of each side's hip and knee (q, v).
+        self._joint_state_index = {
+            (side, joint): (self._joints[f"{side}_{joint}"].position_start(),
+                            nq + self._joints[f"{side}_{joint}"].velocity_start())
+            for side in ("left", "right") for joint in ("hip", "knee")
+            if f"{side}_{joint}" in self._joints}
         # x indices of each hip's (q, v), for the trunk_upright target.
         self._hip_state_index = {
             side: (self._joints[f"{side}_hip"].position_start(),
@@ -714,15 +792,25 @@ class VlsController(ProjectLeafSystem):
         if "ankle_within_sole" in active:
             row = self._rows[support, "ankle"]
             low, high = self._ankle_limits
-            if c.sole_torque_load == "measured":
+            if c.sole_torque_load in ("measured", "lesser"):
                 evidence = report.evidence.get(support) if report.evidence else None
                 load = max(evidence.normal_force, 0.0) if evidence is not None else 0.0
+                if c.sole_torque_load == "lesser":
+                    load = min(load, self._weight)
                 low, high = low * load / self._weight, high * load / self._weight
             u[row] = float(clip_scalar(u[row], low, high))
 
         if "support_push_off" in active and (
-                toe_pivot or t - t1 >= c.swing_push_off_phase * c.swing_foot_duration_s):
+                toe_pivot or t - t1 >= c.swing_foot_lift_delay_s
+                + c.swing_push_off_phase * c.swing_foot_duration_s):
             u[self._rows[support, "ankle"]] += c.push_off_torque_nm
+        if ("support_push_off" in active and c.trailing_push_off
+                and t - t1 < c.swing_foot_lift_delay_s):
+            evidence = report.evidence.get(swing) if report.evidence else None
+            if evidence is not None and evidence.in_contact:
+                u[self._rows[swing, "ankle"]] += (
+                    c.push_off_torque_nm if c.trailing_push_off_torque_nm < 0
+                    else c.trailing_push_off_torque_nm)
 
         if "swing_ankle_level" in active:
             evidence = report.evidence.get(swing) if report.evidence else None
@@ -733,6 +821,13 @@ class VlsController(ProjectLeafSystem):
                 tau = c.swing_ankle_kp * (-c.swing_foot_toe_up_rad - foot_pitch)
                 u[self._rows[swing, "ankle"]] += float(
                     clip_scalar(tau, -c.swing_ankle_max_nm, c.swing_ankle_max_nm))
+            elif (c.swing_ankle_heel_contact_kd > 0.0 and evidence.heel_contact
+                  and not evidence.toe_contact):
+                rate = float(self._plant.EvalBodySpatialVelocityInWorld(
+                    self._plant_context, self._foot_bodies[swing]).rotational()[1])
+                u[self._rows[swing, "ankle"]] += float(clip_scalar(
+                    -c.swing_ankle_heel_contact_kd * rate,
+                    -c.swing_ankle_max_nm, c.swing_ankle_max_nm))
 
         if self._pd_state is not None:
             q0 = discrete_state.get_value(self._q0_state)
@@ -758,19 +853,30 @@ class VlsController(ProjectLeafSystem):
         return np.array([p[0], p[2]])
 
     def swing_foot_target(self, elapsed: float, start_x: float, pelvis_x: float,
-                          pelvis_speed: float) -> np.ndarray:
-        """Desired world (x, z) of the swing ankle, elapsed [s] after t1 (swing_foot_trajectory)."""
+                          pelvis_speed: float, p_hip_xz: np.ndarray | None = None) -> np.ndarray:
+        """Desired world (x, z) of the swing ankle, elapsed [s] after t1 (swing_foot_trajectory).
+
+        p_hip_xz: the swing hip's world (x, z), for swing_foot_reach_fraction.
+        """
         c = self._config
         landing_x = pelvis_x + c.swing_foot_landing_ahead_m + c.swing_foot_speed_gain_s * (
             pelvis_speed - c.foot_placement_reference_speed_mps)
-        phase = elapsed / c.swing_foot_duration_s
+        if c.swing_foot_reach_fraction > 0.0 and p_hip_xz is not None:
+            reach = c.swing_foot_reach_fraction * sum(self._leg_lengths)
+            dz = p_hip_xz[1] - (self._ankle_standing_height - c.swing_foot_press_m)
+            landing_x = min(landing_x, p_hip_xz[0] + math.sqrt(max(reach * reach - dz * dz, 0.0)))
+        phase = (elapsed - c.swing_foot_lift_delay_s) / c.swing_foot_duration_s
         if phase >= 1.0:
             return np.array([landing_x, self._ankle_standing_height - c.swing_foot_press_m])
         phase = max(phase, 0.0)
         blend = 0.5 * (1.0 - math.cos(math.pi * phase))
+        if c.swing_foot_vertical_profile == "sin2":
+            z = (c.swing_foot_clearance_m * math.sin(math.pi * phase) ** 2
+                 - c.swing_foot_press_m * blend)
+        else:
+            z = c.swing_foot_clearance_m * math.sin(math.pi * phase)
         return np.array([start_x + blend * (landing_x - start_x),
-                         self._ankle_standing_height
-                         + c.swing_foot_clearance_m * math.sin(math.pi * phase)])
+                         self._ankle_standing_height + z])
 
     def leg_inverse_kinematics(self, p_hip_xz: np.ndarray, p_ankle_xz: np.ndarray,
                                pelvis_pitch: float) -> tuple[float, float]:
@@ -814,12 +920,12 @@ class VlsController(ProjectLeafSystem):
         v_hip = self._plant.EvalBodySpatialVelocityInWorld(
             self._plant_context, thigh).translational()[[0, 2]]
         now = self.leg_inverse_kinematics(
-            p_hip, self.swing_foot_target(elapsed, start_x, pelvis_x, pelvis_speed), pitch)
+            p_hip, self.swing_foot_target(elapsed, start_x, pelvis_x, pelvis_speed, p_hip), pitch)
         dt = 1e-3
         later = self.leg_inverse_kinematics(
             p_hip + dt * v_hip,
             self.swing_foot_target(elapsed + dt, start_x, pelvis_x + dt * pelvis_speed,
-                                   pelvis_speed), pitch + dt * pitch_rate)
+                                   pelvis_speed, p_hip + dt * v_hip), pitch + dt * pitch_rate)
         return np.array([now[0], now[1], (later[0] - now[0]) / dt, (later[1] - now[1]) / dt])
 
     def _swing_leg_mask(self, chain, swing: str) -> np.ndarray:
@@ -861,7 +967,8 @@ class VlsController(ProjectLeafSystem):
             if c.support_knee_straight and (c.support_knee_straight_on_toe
                                             or not support_toe_pivot):
                 row = self._rows[support_side, "knee"]
-                desired[row] = 0.0
+                desired[row] = (c.landing_knee_flexion_rad
+                                if t - t1 < c.landing_knee_duration_s else 0.0)
                 desired[nu + row] = 0.0
             swing = "left" if support_side == "right" else "right"
             load = swing_load if swing_load is not None else 0.0
@@ -882,15 +989,28 @@ class VlsController(ProjectLeafSystem):
             if flexing and load < c.swing_knee_unload_fraction * self._weight:
                 desired[row] = c.swing_knee_flexion_rad
                 desired[nu + row] = 0.0
-            elif (c.swing_knee_extend and not flexing) or (
-                    c.swing_knee_extend_when_loaded
-                    and load >= c.swing_knee_unload_fraction * self._weight):
+            elif c.swing_knee_extend_when_loaded and load >= (
+                    c.swing_knee_unload_fraction * self._weight):
+                desired[row] = c.landing_knee_flexion_rad
+                desired[nu + row] = 0.0
+            elif c.swing_knee_extend and not flexing:
                 desired[row] = 0.0
                 desired[nu + row] = 0.0
         if "swing_foot_trajectory" in active:
             swing = "left" if support_side == "right" else "right"
             load = swing_load if swing_load is not None else 0.0
-            if load < c.swing_knee_unload_fraction * self._weight:
+            if t - t1 < c.swing_foot_lift_delay_s:
+                # Lift-off delay: the trailing leg's hip and knee are passive.
+                for joint in ("hip", "knee"):
+                    row = self._rows[swing, joint]
+                    q_index, v_index = self._joint_state_index[swing, joint]
+                    desired[row] = x[q_index]
+                    desired[nu + row] = x[v_index]
+                if c.trailing_knee_straight:
+                    row = self._rows[swing, "knee"]
+                    desired[row] = 0.0
+                    desired[nu + row] = 0.0
+            elif load < c.swing_knee_unload_fraction * self._weight:
                 hip, knee, hip_rate, knee_rate = self.swing_foot_joint_targets(
                     swing, t - t1, swing_start_x)
                 for joint, angle, rate in (("hip", hip, hip_rate), ("knee", knee, knee_rate)):
