@@ -1,7 +1,10 @@
-"""A VlsController alone with its inputs fixed, as Drake's LeafSystem tests build a system."""
+"""A VlsController alone with its inputs fixed, as Drake's LeafSystem tests build a system;
+and the welded reference model the controller tests compare its gravity torques with."""
 
 from pydrake.common.value import AbstractValue
+from pydrake.multibody.plant import MultibodyPlant
 
+from models.humanoid import add_humanoid
 from systems.vls_controller import VlsController
 
 
@@ -19,3 +22,16 @@ def fixed_controller(plant, humanoid, support_rooted, config, report, context, X
     c.SetTime(t)
     controller.ExecuteInitializationEvents(c)
     return controller, c
+
+
+def welded_gravity_torques(plant, humanoid, context, weld_foot: str):
+    """Drake's gravity generalized forces of a reference humanoid welded at weld_foot's
+    sole, at the joint angles of `context` (the free plant's): (reference plant, tau_g)."""
+    reference = MultibodyPlant(time_step=0.0)
+    add_humanoid(reference, weld_foot=weld_foot)
+    reference.Finalize()
+    reference_context = reference.CreateDefaultContext()
+    for name in humanoid.actuated_joint_names:
+        reference.GetJointByName(name).set_angle(
+            reference_context, plant.GetJointByName(name).get_angle(context))
+    return reference, reference.CalcGravityGeneralizedForces(reference_context)

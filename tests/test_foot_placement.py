@@ -15,12 +15,11 @@ import pytest
 
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
-from pydrake.multibody.plant import MultibodyPlant
 
-from controller_fixture import fixed_controller
+from controller_fixture import fixed_controller, welded_gravity_torques
 from diagrams.scenario import ScenarioError, load_scenario, validate_scenario
 from diagrams.walking import build_walking_diagram
-from models.humanoid import add_humanoid, standing_positions
+from models.humanoid import standing_positions
 from systems.gait_state import FootEvidence, GaitStateParams, initial_report
 from systems.vls_controller import VlsControllerConfig
 
@@ -246,13 +245,8 @@ def test_support_ankle_gravity_switch(free_model):
         config = VlsControllerConfig(gravity_compensation_support_ankle=switch, **zero)
         controller, c = _evaluate(free_model, config, context, 0.0)
         u[switch] = np.array(controller.GetOutputPort("actuation").Eval(c))
-    ref = MultibodyPlant(time_step=0.0)
-    add_humanoid(ref, weld_foot="right")
-    ref.Finalize()
-    rc = ref.CreateDefaultContext()
-    for name in humanoid.actuated_joint_names:
-        ref.GetJointByName(name).set_angle(rc, plant.GetJointByName(name).get_angle(context))
-    g_ankle = -ref.CalcGravityGeneralizedForces(rc)[ref.GetJointByName("right_ankle").velocity_start()]
+    ref, tau_g = welded_gravity_torques(plant, humanoid, context, "right")
+    g_ankle = -tau_g[ref.GetJointByName("right_ankle").velocity_start()]
     row = plant.GetJointActuatorByName("right_ankle").input_start()
     assert abs(g_ankle) > 10.0
     assert u[True][row] == pytest.approx(g_ankle, abs=1e-8)

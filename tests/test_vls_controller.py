@@ -10,7 +10,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from models.humanoid import add_humanoid, standing_positions
-from controller_fixture import fixed_controller
+from controller_fixture import fixed_controller, welded_gravity_torques
 from systems.gait_state import GaitStateParams, initial_report
 from systems.vls_controller import (
     VlsController, VlsControllerConfig, feedforward_torques, sagittal_pose_error)
@@ -151,13 +151,7 @@ def test_gravity_compensation_matches_welded_reference(free_model):
     controller, c = _controller(plant, humanoid, support_rooted, augmented,
                                 _report("right"), context, X_HR, 0.0)
     u = controller.GetOutputPort("actuation").Eval(c)
-    ref = MultibodyPlant(time_step=0.0)
-    add_humanoid(ref, weld_foot="right")
-    ref.Finalize()
-    rc = ref.CreateDefaultContext()
-    for name in humanoid.actuated_joint_names:
-        ref.GetJointByName(name).set_angle(rc, plant.GetJointByName(name).get_angle(context))
-    tau_g = ref.CalcGravityGeneralizedForces(rc)
+    ref, tau_g = welded_gravity_torques(plant, humanoid, context, "right")
     for name in humanoid.actuated_joint_names:
         expected = -tau_g[ref.GetJointByName(name).velocity_start()]
         if name.startswith("left_"):  # the swing leg keeps its weight (default)
