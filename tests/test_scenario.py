@@ -1,4 +1,4 @@
-"""Typed scenario: every shipped file loads, round trip, bad files rejected naming the key."""
+"""Typed scenario: every shipped file loads, round-trips and steps; bad files rejected naming the key."""
 
 import dataclasses
 import subprocess
@@ -111,3 +111,28 @@ def test_cli_rejects_bad_scenario_cleanly(tmp_path):
         [sys.executable, "-m", "diagrams.walk_cli", "--duration", "1", "--out", str(out)],
         capture_output=True, text=True)
     assert result.returncode == 2 and "exists" in result.stderr and "--force" in result.stderr
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_shipped_scenarios_build_and_step(name):
+    """Every shipped scenario builds its diagram and walks its first 0.1 s: the
+    robot starts on both feet (no fall reason), the state stays finite and moves."""
+    import numpy as np
+    from pydrake.systems.analysis import Simulator
+
+    from diagrams.walking import build_walking_diagram
+
+    scenario = load_scenario(name)
+    diagram, handles = build_walking_diagram(scenario)
+    simulator = Simulator(diagram)
+    root = simulator.get_mutable_context()
+    handles.set_initial_state(root)
+    simulator.AdvanceTo(0.1)
+    plant_context = handles.plant.GetMyContextFromRoot(root)
+    x = handles.plant.GetPositionsAndVelocities(plant_context, handles.humanoid.model_instance)
+    assert np.all(np.isfinite(x))
+    assert np.abs(x - handles.initial_state).max() > 1e-4
+    report = handles.gait_state.GetOutputPort("gait_report").Eval(
+        handles.gait_state.GetMyContextFromRoot(root))
+    assert report.state != "fallen" and report.fallen_reason == ""
+    assert report.evidence[report.support_side].in_contact
