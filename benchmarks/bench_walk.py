@@ -69,16 +69,22 @@ def _timed_run(simulator, duration, cpu):
         cpu.append(time.process_time() - start_cpu)
     return wall
 
-def _walking_rtf(scenario, duration, *, cpu=None):
-    """(simulated time, wall time, initial state) of the walking run.
-
-    cpu: a list to which the run's CPU time (process_time) is appended.
-    """
+def _walking_simulator(scenario):
+    """(simulator, root context, handles) of the walking diagram, as vls-walk runs it (fall monitor on)."""
     diagram, handles = build_walking_diagram(scenario)
     simulator = Simulator(diagram)
     root = simulator.get_mutable_context()
     handles.set_initial_state(root)
     simulator.set_monitor(FallMonitor(diagram, handles, root, scenario.fall))
+    return simulator, root, handles
+
+
+def _walking_rtf(scenario, duration, *, cpu=None):
+    """(simulated time, wall time, initial state) of the walking run.
+
+    cpu: a list to which the run's CPU time (process_time) is appended.
+    """
+    simulator, root, handles = _walking_simulator(scenario)
     wall = _timed_run(simulator, duration, cpu)
     return root.get_time(), wall, handles.initial_state
 
@@ -121,11 +127,7 @@ def _record_plant_inputs(scenario, duration):
     """
     recording = copy.deepcopy(scenario)
     recording.logging.log_period_s = scenario.plant_time_step_s
-    diagram, handles = build_walking_diagram(recording)
-    simulator = Simulator(diagram)
-    root = simulator.get_mutable_context()
-    handles.set_initial_state(root)
-    simulator.set_monitor(FallMonitor(diagram, handles, root, recording.fall))
+    simulator, root, handles = _walking_simulator(recording)
     simulator.Initialize()
     simulator.AdvanceTo(duration)
     actuation = handles.loggers["actuation"].FindLog(root)
