@@ -81,6 +81,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import BasicVector
 
 from systems.leaf_system import ProjectLeafSystem
+from systems.pose_sensor import rotation_vector
 
 PAPER_PATTERN = ("pitch", "x", "z")
 DESIRED_HEAD_RULES = ("fixed", "advancing", "ahead_of_support_foot", "advancing_from_support_foot")
@@ -444,10 +445,10 @@ class VlsControllerConfig:
         return self.mode == "augmented" and bool(getattr(self, switch))
 
 
-def rotation_vector(R: RotationMatrix) -> np.ndarray:
-    """Rotation vector (axis * angle) [rad] of a rotation matrix."""
-    aa = R.ToAngleAxis()
-    return aa.axis() * aa.angle()
+# RotationMatrix.multiply of a 3-vector without pydrake's Python wrapper that
+# reshapes the result to the argument's shape (a no-op for a 1-D vector): the
+# same C++ call, the same bits, half the cost.
+_rotate_vector = getattr(RotationMatrix.multiply, "__wrapped__", RotationMatrix.multiply)
 
 
 def sagittal_pose_error(X_HR: RigidTransform, X_HdR: RigidTransform,
@@ -460,8 +461,8 @@ def sagittal_pose_error(X_HR: RigidTransform, X_HdR: RigidTransform,
     """
     X_HHd = X_HR.multiply(X_HdR.inverse())
     R_WH = R_WR.multiply(X_HR.rotation().inverse())
-    p_W = R_WH.multiply(X_HHd.translation())
-    w_W = R_WH.multiply(rotation_vector(X_HHd.rotation()))
+    p_W = _rotate_vector(R_WH, X_HHd.translation())
+    w_W = _rotate_vector(R_WH, rotation_vector(X_HHd.rotation()))
     return np.array([w_W[1], p_W[0], p_W[2]])
 
 
@@ -550,6 +551,8 @@ class VlsController(ProjectLeafSystem):
                 if not frame.is_body_frame():
                     raise ValueError(f"humanoid leg joint frame '{frame.name()}' is not its "
                                      "child body's frame (the swing-foot terms read body poses)")
+        # The thigh of each leg (child body of its hip joint, whose frame is the body frame).
+        self._thigh_bodies = {side: frames[0].body() for side, frames in self._leg_frames.items()}
         straight = plant.CreateDefaultContext()
         p = [frame.CalcPoseInWorld(straight).translation() for frame in self._leg_frames["left"]]
         self._leg_lengths = (float(np.linalg.norm(p[1] - p[0])),
@@ -914,7 +917,7 @@ class VlsController(ProjectLeafSystem):
         pelvis_speed = float(V_WP.translational()[0])
         # The hip joint's child frame is the thigh's body frame: its cached pose
         # and velocity.
-        thigh = self._leg_frames[swing][0].body()
+        thigh = self._thigh_bodies[swing]
         p = self._plant.EvalBodyPoseInWorld(self._plant_context, thigh).translation()
         p_hip = np.array([p[0], p[2]])
         v_hip = self._plant.EvalBodySpatialVelocityInWorld(
