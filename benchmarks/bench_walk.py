@@ -1,8 +1,9 @@
 """Real-time factor of the walking diagram against the same plant stepping alone.
 
-    python benchmarks/bench_walk.py [--duration S] [--scenario NAME] [--repeats N] [--profile]
+    python benchmarks/bench_walk.py [--duration S] [--scenario NAME] [--repeats N]
+                                    [--chunk S | --sequential] [--profile]
 
-Runs, in one process and one after the other:
+Measures three simulators of the same scenario, in one process:
 
 1. the whole walking diagram of the scenario (plant, scene graph, pose
    sensor, gait-state system, VLS controller, loggers; no Meshcat);
@@ -21,22 +22,29 @@ Runs, in one process and one after the other:
    cost. Standing (run 2) is cheaper for the plant than walking (impacts,
    changing contact sets), so ratio 1/2 also counts that extra plant work.
 
-Both start from the scenario's initial state and simulate ``--duration``
-seconds (or until the walking run falls, in which case the plant-only runs
-cover the same simulated time). Prints the real-time factors and the ratios
-(plant alone / whole diagram: the factor the project's systems cost).
+All three start from the scenario's initial state and simulate
+``--duration`` seconds (or until the walking run falls, in which case the
+plant-only runs cover the same simulated time).
+
+Interleaved (the default): the three simulators advance in turns, ``--chunk``
+simulated seconds at a time (walk, standing, replay; the order rotates from
+chunk to chunk), each turn timed. On a shared virtual machine the speed of
+the CPU drifts by tens of per cent within seconds; interleaving puts the
+three runs under the same drift, so their ratio is steadier than that of
+three runs made one after the other (``--sequential``, the older way). The
+script prints each simulator's total, the ratios of the totals, and the
+median and range of the per-chunk ratios.
 
 The walking run stops at a fall with vls-walk's own monitor
 (diagrams.walking.FallMonitor: head and pelvis heights every
 ``fall.check_period_s``), so the diagram is timed as vls-walk runs it.
 
 The ratios are of wall times (perf_counter), measured in one run. The CPU
-time of the process (process_time) is printed beside them: on a shared
-machine it is less disturbed by other processes. ``--repeats N`` measures
-N (walk, plant, replay) triples in the process and prints each ratio and the
-range. ``--profile`` adds the time per 3 ms control cycle of each of the
-project's systems (perf_counter around their Python callbacks, in a separate
-walking run, so that the timed runs are not slowed by it).
+time of the process (process_time) is printed beside them. ``--repeats N``
+measures N (walk, standing, replay) triples in the process and prints each
+ratio and the range. ``--profile`` adds the time per 3 ms control cycle of
+each of the project's systems (perf_counter around their Python callbacks, in
+a separate walking run, so that the timed runs are not slowed by it).
 """
 
 import argparse
@@ -59,15 +67,32 @@ from diagrams.walking import FallMonitor, add_walking_plant, build_walking_diagr
 from models.humanoid import add_ground, add_humanoid
 
 
-def _timed_run(simulator, duration, cpu):
-    """Initializes and advances the simulator to `duration`; wall seconds (CPU seconds appended to cpu)."""
-    simulator.Initialize()
-    start, start_cpu = time.perf_counter(), time.process_time()
-    simulator.AdvanceTo(duration)
-    wall = time.perf_counter() - start
-    if cpu is not None:
-        cpu.append(time.process_time() - start_cpu)
-    return wall
+class _TimedSimulator:
+    """A simulator advanced in timed turns: wall and CPU seconds summed over the turns."""
+
+    def __init__(self, name, simulator):
+        self.name = name
+        self.simulator = simulator
+        self.wall = 0.0
+        self.cpu = 0.0
+        self.turns = []  # (simulated s, wall s) of each turn
+
+    def time(self) -> float:
+        return self.simulator.get_context().get_time()
+
+    def advance_to(self, t: float) -> None:
+        start_time = self.time()
+        start, start_cpu = time.perf_counter(), time.process_time()
+        self.simulator.AdvanceTo(t)
+        wall = time.perf_counter() - start
+        self.wall += wall
+        self.cpu += time.process_time() - start_cpu
+        self.turns.append((self.time() - start_time, wall))
+
+    @property
+    def rtf(self) -> float:
+        return self.time() / self.wall
+
 
 def _walking_simulator(scenario):
     """(simulator, root context, handles) of the walking diagram, as vls-walk runs it (fall monitor on)."""
@@ -79,17 +104,8 @@ def _walking_simulator(scenario):
     return simulator, root, handles
 
 
-def _walking_rtf(scenario, duration, *, cpu=None):
-    """(simulated time, wall time, initial state) of the walking run.
-
-    cpu: a list to which the run's CPU time (process_time) is appended.
-    """
-    simulator, root, handles = _walking_simulator(scenario)
-    wall = _timed_run(simulator, duration, cpu)
-    return root.get_time(), wall, handles.initial_state
-
-
-def _plant_alone_rtf(scenario, duration, initial_state, *, cpu=None):
+def _standing_simulator(scenario, initial_state):
+    """The scenario's plant alone, holding the initial posture with Drake's PD on every actuator."""
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(MultibodyPlantConfig(
         time_step=scenario.plant_time_step_s,
@@ -112,8 +128,7 @@ def _plant_alone_rtf(scenario, duration, initial_state, *, cpu=None):
     simulator = Simulator(diagram)
     root = simulator.get_mutable_context()
     plant.SetPositionsAndVelocities(plant.GetMyMutableContextFromRoot(root), initial_state)
-    wall = _timed_run(simulator, duration, cpu)
-    return duration, wall
+    return simulator
 
 
 def _record_plant_inputs(scenario, duration):
@@ -150,8 +165,12 @@ def _zero_order_hold(times, values, time_step):
     return PiecewisePolynomial.ZeroOrderHold(breaks, np.hstack([values, values[:, -1:]]))
 
 
-def _replay_rtf(scenario, recorded, *, cpu=None):
-    """(wall time, largest |final state - walk's final state|) of the walking plant replaying its inputs."""
+def _replay_simulator(scenario, recorded):
+    """(simulator, final-state error function) of the walking plant replaying its recorded inputs.
+
+    The function returns the largest |final state - recorded walk's final
+    state| once the simulator has advanced to recorded["simulated_s"].
+    """
     builder = DiagramBuilder()
     walking_plant = add_walking_plant(builder, scenario)
     plant, instance = walking_plant.plant, walking_plant.humanoid.model_instance
@@ -169,9 +188,56 @@ def _replay_rtf(scenario, recorded, *, cpu=None):
     root = simulator.get_mutable_context()
     plant_context = plant.GetMyMutableContextFromRoot(root)
     plant.SetPositionsAndVelocities(plant_context, instance, recorded["initial_state"])
-    wall = _timed_run(simulator, recorded["simulated_s"], cpu)
-    final = plant.GetPositionsAndVelocities(plant_context, instance)
-    return wall, float(np.max(np.abs(final - recorded["final_state"])))
+
+    def final_state_error():
+        final = plant.GetPositionsAndVelocities(plant_context, instance)
+        return float(np.max(np.abs(final - recorded["final_state"])))
+
+    return simulator, final_state_error
+
+
+def _measure(scenario, recorded, duration, chunk):
+    """Times the walk, the standing plant and the replay; chunk = None: one after the other.
+
+    Returns (walk, standing, replay) _TimedSimulator objects and the replay's
+    final-state error. Interleaved (chunk > 0), the simulators advance in
+    turns of chunk simulated seconds, the order rotating from turn to turn;
+    the walk's fall (if any) ends every run at the time it fell.
+    """
+    walk_simulator, _, handles = _walking_simulator(scenario)
+    replay_simulator, replay_error = _replay_simulator(scenario, recorded)
+    walk = _TimedSimulator("walk", walk_simulator)
+    standing = _TimedSimulator("standing", _standing_simulator(scenario, handles.initial_state))
+    replay = _TimedSimulator("replay", replay_simulator)
+    for timed in (walk, standing, replay):
+        timed.simulator.Initialize()
+    end = min(duration, recorded["simulated_s"])
+    if chunk is None:
+        walk.advance_to(end)
+        standing.advance_to(walk.time())
+        replay.advance_to(walk.time())
+    else:
+        order = [walk, standing, replay]
+        k = 0
+        while walk.time() < end - 1e-12:
+            target = min((k + 1) * chunk, end)
+            for timed in order:
+                timed.advance_to(target)
+            if walk.time() < target - 1e-12:  # fell: the others stop there too
+                for timed in (standing, replay):
+                    if timed.time() > walk.time():
+                        raise RuntimeError("the walk fell within a chunk; rerun --sequential")
+                break
+            order = order[1:] + order[:1]
+            k += 1
+    error = replay_error() if replay.time() >= recorded["simulated_s"] - 1e-12 else float("nan")
+    return walk, standing, replay, error
+
+
+def _chunk_ratios(plant_run, walk):
+    """Per-turn ratios plant RTF / walk RTF (the same simulated span in both)."""
+    return np.array([(s_p / w_p) / (s_w / w_w) for (s_p, w_p), (s_w, w_w)
+                     in zip(plant_run.turns, walk.turns) if w_p > 0 and w_w > 0 and s_w > 0])
 
 
 # The project's Python callbacks timed by --profile: (module, class, method, label). The
@@ -209,7 +275,11 @@ def _profile(scenario, duration):
         saved.append((cls, method, original))
         setattr(cls, method, functools.wraps(original)(timed))
     try:
-        sim_time, wall, _ = _walking_rtf(scenario, duration)
+        simulator, root, _ = _walking_simulator(scenario)
+        walk = _TimedSimulator("walk", simulator)
+        simulator.Initialize()
+        walk.advance_to(duration)
+        sim_time, wall = walk.time(), walk.wall
     finally:
         for cls, method, original in saved:
             setattr(cls, method, original)
@@ -223,45 +293,54 @@ def main(argv=None):
     parser.add_argument("--duration", type=float, default=3.0)
     parser.add_argument("--scenario", default="default")
     parser.add_argument("--repeats", type=int, default=1,
-                        help="(walk, plant alone) pairs measured in this process")
+                        help="(walk, standing, replay) triples measured in this process")
+    parser.add_argument("--chunk", type=float, default=0.25,
+                        help="simulated seconds per turn of the interleaved runs [s]")
+    parser.add_argument("--sequential", action="store_true",
+                        help="run the three simulators one after the other, not interleaved")
     parser.add_argument("--profile", action="store_true",
                         help="also time each of the project's systems per control cycle")
     args = parser.parse_args(argv)
+    if not args.duration > 0.0:
+        parser.error(f"--duration must be positive, got {args.duration}")
+    if not args.sequential and not args.chunk > 0.0:
+        parser.error(f"--chunk must be positive, got {args.chunk}")
+    chunk = None if args.sequential else args.chunk
     scenario = load_scenario(args.scenario)
     # The walking systems only: the DRM monitor has its own benchmark
     # (benchmarks/bench_monitor.py), so it is off here even where the
     # scenario enables it (the default does, for the Meshcat ellipsoids).
     scenario.drm_monitor.enabled = False
     print(f"scenario {scenario.name}, plant time step {scenario.plant_time_step_s:g} s, "
-          f"controller period {scenario.controller.control_period_s:g} s")
+          f"controller period {scenario.controller.control_period_s:g} s, "
+          + ("one run after the other" if chunk is None else
+             f"interleaved in turns of {chunk:g} s"))
     recorded = _record_plant_inputs(scenario, args.duration)
     ratios = collections.defaultdict(list)
     for repeat in range(max(1, args.repeats)):
-        cpu_walk, cpu_plant, cpu_replay = [], [], []
-        sim_walk, wall_walk, x0 = _walking_rtf(scenario, args.duration, cpu=cpu_walk)
-        sim_plant, wall_plant = _plant_alone_rtf(scenario, sim_walk, x0, cpu=cpu_plant)
-        wall_replay, replay_error = _replay_rtf(scenario, recorded, cpu=cpu_replay)
-        sim_replay = recorded["simulated_s"]
-        rtf_walk, rtf_plant = sim_walk / wall_walk, sim_plant / wall_plant
-        rtf_replay = sim_replay / wall_replay
+        walk, standing, replay, replay_error = _measure(scenario, recorded, args.duration, chunk)
         if args.repeats > 1:
             print(f"run {repeat + 1}:")
-        print(f"whole walking diagram   : {sim_walk:6.3f} s simulated in {wall_walk:6.2f} s wall, "
-              f"real-time factor {rtf_walk:5.2f}")
-        print(f"plant alone standing    : {sim_plant:6.3f} s simulated in {wall_plant:6.2f} s wall, "
-              f"real-time factor {rtf_plant:5.2f} (Drake PD on every joint)")
-        print(f"plant alone, same walk  : {sim_replay:6.3f} s simulated in {wall_replay:6.2f} s wall, "
-              f"real-time factor {rtf_replay:5.2f} (inputs replayed; final state off by "
+        print(f"whole walking diagram   : {walk.time():6.3f} s simulated in {walk.wall:6.2f} s wall, "
+              f"real-time factor {walk.rtf:5.2f}")
+        print(f"plant alone standing    : {standing.time():6.3f} s simulated in {standing.wall:6.2f} s wall, "
+              f"real-time factor {standing.rtf:5.2f} (Drake PD on every joint)")
+        print(f"plant alone, same walk  : {replay.time():6.3f} s simulated in {replay.wall:6.2f} s wall, "
+              f"real-time factor {replay.rtf:5.2f} (inputs replayed; final state off by "
               f"{replay_error:.1e})")
-        print(f"ratio plant standing / whole diagram : {rtf_plant / rtf_walk:5.2f}   "
-              f"CPU time: {cpu_walk[0] / cpu_plant[0]:5.2f}")
-        print(f"ratio plant same walk / whole diagram: {rtf_replay / rtf_walk:5.2f}   "
-              f"CPU time: {cpu_walk[0] / cpu_replay[0]:5.2f} (the project's systems cost "
-              f"{100 * (rtf_replay / rtf_walk - 1):.0f} % of the plant's own time)")
-        ratios["standing"].append(rtf_plant / rtf_walk)
-        ratios["standing, CPU"].append(cpu_walk[0] / cpu_plant[0])
-        ratios["same walk"].append(rtf_replay / rtf_walk)
-        ratios["same walk, CPU"].append(cpu_walk[0] / cpu_replay[0])
+        for name, plant_run in (("standing", standing), ("same walk", replay)):
+            ratio, cpu_ratio = plant_run.rtf / walk.rtf, walk.cpu / plant_run.cpu
+            line = (f"ratio plant {name} / whole diagram{' ' if name == 'same walk' else '  '}: "
+                    f"{ratio:5.2f}   CPU time: {cpu_ratio:5.2f}")
+            if chunk is not None:
+                per_turn = _chunk_ratios(plant_run, walk)
+                line += (f"   per turn: median {np.median(per_turn):5.2f}, "
+                         f"{np.min(per_turn):.2f} .. {np.max(per_turn):.2f} ({len(per_turn)} turns)")
+            if name == "same walk":
+                line += f" (the project's systems cost {100 * (ratio - 1):.0f} % of the plant's own time)"
+            print(line)
+            ratios[name].append(ratio)
+            ratios[name + ", CPU"].append(cpu_ratio)
     if args.repeats > 1:
         for name, values in ratios.items():
             print(f"ratio ({name}) over {len(values)} runs: {min(values):.2f} .. {max(values):.2f}")
