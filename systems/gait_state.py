@@ -564,6 +564,14 @@ class _Stored:
         return self
 
 
+class _GeometryRole(NamedTuple):
+    """What a geometry's contacts count for (GaitStateSystem.evidence_from_contact)."""
+
+    humanoid: bool  # the geometry is on a humanoid body
+    side: str | None  # "left" / "right" if on that foot, None otherwise
+    part: str | None  # "heel" / "toe" for a listed foot sphere, None otherwise (placed by position)
+
+
 class _FootAccumulator:
     """Running sums over one foot's contacts (plain floats: cheap to add to)."""
 
@@ -638,6 +646,9 @@ class GaitStateSystem(ProjectLeafSystem):
         # Heel / toe of each foot sphere, by GeometryId.get_value().
         self._part_by_id_value = {
             geometry_id.get_value(): part for geometry_id, (_, part) in self._geometry_part.items()}
+        # _GeometryRole of each geometry met in a contact, by GeometryId.get_value(); filled at the
+        # geometry's first contact from that contact's body index (a geometry's body never changes).
+        self._role_by_id_value = {}
         self._head_body = plant.GetBodyByName("head", instance)
         self._p_FootHeel = np.asarray(humanoid.p_FootHeel, dtype=float)
         self._p_FootToe = np.asarray(humanoid.p_FootToe, dtype=float)
@@ -712,40 +723,40 @@ class GaitStateSystem(ProjectLeafSystem):
         feet = {}
         body_contacts = []
         min_force = self._params.min_normal_force
-        humanoid_bodies = self._humanoid_bodies
-        foot_body_side = self._foot_body_side
-        part_by_id_value = self._part_by_id_value
+        roles = self._role_by_id_value
+        contact_info = contact_results.point_pair_contact_info
         for i in range(contact_results.num_point_pair_contacts()):
-            info = contact_results.point_pair_contact_info(i)
-            index_A, index_B = int(info.bodyA_index()), int(info.bodyB_index())
-            A_is_humanoid = index_A in humanoid_bodies
-            if A_is_humanoid == (index_B in humanoid_bodies):
-                continue  # self-contact, or no humanoid body involved
+            info = contact_info(i)
             pair = info.point_pair()
+            id_A, id_B = pair.id_A.get_value(), pair.id_B.get_value()
+            role_A = roles.get(id_A) or self._geometry_role(id_A, info.bodyA_index())
+            role_B = roles.get(id_B) or self._geometry_role(id_B, info.bodyB_index())
+            A_is_humanoid = role_A.humanoid
+            if A_is_humanoid == role_B.humanoid:
+                continue  # self-contact, or no humanoid body involved
             nhat_BA_W = pair.nhat_BA_W
             f_Bc_W = info.contact_force()
             # f_Bc_W . nhat_BA_W: the force on B along the normal; the foot's
             # force is -f_Bc_W if the foot is A (negation is exact, so the
-            # foot's normal component is +-f_n bit for bit).
-            f_Bc_n = float(f_Bc_W @ nhat_BA_W)
+            # foot's normal component is +-f_n bit for bit). numpy's dot (the
+            # BLAS one, as the @ operator), not a Python sum: BLAS may fuse.
+            f_Bc_n = float(f_Bc_W.dot(nhat_BA_W))
             normal_force = -f_Bc_n
+            f_x, f_y, f_z = f_Bc_W.tolist()
             if A_is_humanoid:
-                body_index = index_A
-                f_x, f_y, f_z = f_Bc_W.tolist()
+                role = role_A
                 f_x, f_y, f_z = -f_x, -f_y, -f_z  # exact, as numpy's negation
-                f_foot_n = -f_Bc_n
+                f_foot_n = normal_force
             else:
-                body_index = index_B
-                f_x, f_y, f_z = f_Bc_W.tolist()
+                role = role_B
                 f_foot_n = f_Bc_n
-            side = foot_body_side.get(body_index)
+            side = role.side
             if side is None:
                 if normal_force >= min_force:
                     body_contacts.append(self._plant.get_body(info.bodyA_index() if A_is_humanoid
                                                               else info.bodyB_index()).name())
                 continue
-            geometry_id = pair.id_A if A_is_humanoid else pair.id_B
-            part = part_by_id_value.get(geometry_id.get_value())
+            part = role.part
             if part is None:
                 part = self._nearest_part(side, np.asarray(info.contact_point(), dtype=float))
             accumulator = feet.get(side)
@@ -760,7 +771,8 @@ class GaitStateSystem(ProjectLeafSystem):
             accumulator.tangential_x += f_x - f_foot_n * n_x
             accumulator.tangential_y += f_y - f_foot_n * n_y
             accumulator.tangential_z += f_z - f_foot_n * n_z
-            accumulator.weighted_slip += max(normal_force, 0.0) * float(info.slip_speed())
+            # max(normal_force, 0.0), as Python's max picks it (also for -0.0 and NaN).
+            accumulator.weighted_slip += (0.0 if normal_force < 0.0 else normal_force) * info.slip_speed()
         evidence = {side: feet[side].evidence(min_force) if side in feet else NO_CONTACT
                     for side in SIDES}
         reasons = []
@@ -771,6 +783,18 @@ class GaitStateSystem(ProjectLeafSystem):
         if head_height < self._params.fallen_head_height:
             reasons.append(f"head at {head_height:.3f} m < {self._params.fallen_head_height} m")
         return evidence, "; ".join(reasons)
+
+    def _geometry_role(self, id_value: int, body_index) -> "_GeometryRole":
+        """The role of geometry id_value (of body body_index), remembered in _role_by_id_value."""
+        index = int(body_index)
+        if index in self._humanoid_bodies:
+            side = self._foot_body_side.get(index)
+            role = _GeometryRole(
+                True, side, self._part_by_id_value.get(id_value) if side is not None else None)
+        else:
+            role = _GeometryRole(False, None, None)
+        self._role_by_id_value[id_value] = role
+        return role
 
     def _nearest_part(self, side: str, p_WC: np.ndarray) -> str:
         X_WF = self._plant.EvalBodyPoseInWorld(self._plant_context, self._foot_bodies[side])
