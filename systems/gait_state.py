@@ -235,6 +235,21 @@ def other_side(side: str) -> str:
     return "right" if side == "left" else "left"
 
 
+_OTHER_SIDE: Mapping[str, str] = {"left": "right", "right": "left"}
+
+
+def _frozen(cls, **fields):
+    """cls(**fields) for a frozen dataclass cls without __post_init__, given all its fields.
+
+    The same instance (fields, equality, hash, repr, immutability) as cls's generated __init__
+    makes, at a fraction of its cost (it sets each field through object.__setattr__); for the
+    objects made at each update (FootEvidence, GaitReport, GaitMemory, _Stored).
+    """
+    instance = object.__new__(cls)
+    instance.__dict__.update(fields)
+    return instance
+
+
 @dataclass(frozen=True)
 class GaitStateParams:
     """Thresholds and timing of the gait-state classifier.
@@ -415,14 +430,6 @@ def implied_variables_and_constraints(
 _IMPLIED_BY_FLAGS: dict = {}
 
 
-def _landing_kind(landing: FootEvidence) -> str:
-    if landing.flat:
-        return "flat"
-    if landing.in_contact:
-        return "point"
-    return "none"
-
-
 def classify(
     evidence: Mapping[str, FootEvidence],
     memory: GaitMemory,
@@ -435,11 +442,12 @@ def classify(
 
     evidence: FootEvidence for "left" and "right" (a missing side = no contact).
     fallen_reason: non-empty if the caller detected a fall (body contact or head height).
+    The new memory is ``memory`` itself if this update changed nothing in it.
     """
     for side in evidence:
         if side not in SIDES:
             raise ValueError(f"evidence side must be one of {SIDES}, got {side!r}")
-    feet = {side: evidence.get(side, NO_CONTACT) for side in SIDES}
+    feet = {"left": evidence.get("left", NO_CONTACT), "right": evidence.get("right", NO_CONTACT)}
     eps = params.slip_speed_epsilon
     support_side = memory.support_side
     t1 = memory.t1
@@ -447,50 +455,62 @@ def classify(
     trailing = memory.trailing
     exchanged = False
 
+    # FootEvidence's in_contact, flat, contact_kind and sticking(eps) are spelled out below on
+    # heel_contact, toe_contact and slip_speed (the same expressions, without a call each).
     if not fallen_reason:
         support = feet[support_side]
-        swing = feet[other_side(support_side)]
-        support_kind = support.contact_kind
+        swing = feet[_OTHER_SIDE[support_side]]
+        support_heel, support_toe = support.heel_contact, support.toe_contact
+        swing_in_contact = swing.heel_contact or swing.toe_contact
         total_normal = support.normal_force + swing.normal_force
         swing_share = swing.normal_force / total_normal if total_normal > 0.0 else 0.0
         weight_transfer = (
-            support_kind == "toe"
-            and swing.flat
-            and swing.sticking(eps)
+            not support_heel and support_toe  # support on its toe only
+            and swing.heel_contact and swing.toe_contact  # swing flat ...
+            and swing.slip_speed < eps  # ... and sticking
             and swing_share >= params.exchange_load_share
         )
-        lost_support = support_kind == "none" and swing.in_contact
+        lost_support = not support_heel and not support_toe and swing_in_contact
         if weight_transfer or lost_support:
-            support_side = other_side(support_side)
+            support_side = _OTHER_SIDE[support_side]
             t1 = float(time)
             exchange_count += 1
             exchanged = True
-            trailing = feet[other_side(support_side)].in_contact
+            trailing = support_heel or support_toe  # the new swing foot still touches
         else:
-            trailing = trailing and swing.in_contact
+            trailing = trailing and swing_in_contact
 
-    swing_side = other_side(support_side)
+    # Without a fall, support_side has been looked up (a valid side); other_side names a bad one.
+    swing_side = other_side(support_side) if fallen_reason else _OTHER_SIDE[support_side]
     support = feet[support_side]
     landing = feet[swing_side]
-    support_kind = support.contact_kind
-    toe_pivot = support_kind == "toe"
-    variables, constraints = implied_variables_and_constraints(support, landing, eps)
+    support_heel, support_toe = support.heel_contact, support.toe_contact
+    support_in_contact = support_heel or support_toe
+    toe_pivot = bool(support_toe and not support_heel)  # support contact kind "toe"
+    landing_in_contact = landing.heel_contact or landing.toe_contact
+    landing_flat = landing.heel_contact and landing.toe_contact
+    landing_sticking = landing_in_contact and landing.slip_speed < eps
+    implied = _IMPLIED_BY_FLAGS.get((toe_pivot, landing_in_contact, landing_flat, landing_sticking))
+    if implied is None:
+        implied = implied_variables_and_constraints(support, landing, eps)
+    variables, constraints = implied
 
     if fallen_reason:
         state = "fallen"
-    elif not support.in_contact and not landing.in_contact:
+    elif not support_in_contact and not landing_in_contact:
         state = "airborne"
-    elif support_kind == "heel":
+    elif support_heel and not support_toe:
         state = "support_heel_only"
-    elif support.in_contact and not support.sticking(eps) and not landing.sticking(eps):
+    elif support_in_contact and not support.slip_speed < eps and not landing_sticking:
         state = "support_sliding"
     else:
-        key = (toe_pivot, _landing_kind(landing), landing.sticking(eps))
-        state = _LABEL_BY_CONTACT[key]
+        landing_kind = "flat" if landing_flat else "point" if landing_in_contact else "none"
+        state = _LABEL_BY_CONTACT[(toe_pivot, landing_kind, landing_sticking)]
         if state == "III'" and trailing:
             state = "VII"
     on_table = state in TABLE_2_BY_STATE
-    report = GaitReport(
+    report = _frozen(
+        GaitReport,
         state=state,
         on_table=on_table,
         support_side=support_side,
@@ -500,13 +520,16 @@ def classify(
         toe_pivot=toe_pivot,
         variables=variables if on_table else (),
         landing_constraints=constraints,
-        evidence=dict(feet),
+        evidence=feet,
         time=float(time),
         exchanged=exchanged,
         fallen_reason=fallen_reason,
     )
-    new_memory = GaitMemory(
-        support_side=support_side, t1=t1, exchange_count=exchange_count, trailing=trailing)
+    if not exchanged and trailing is memory.trailing and type(memory) is GaitMemory:
+        new_memory = memory  # the same fields, the same objects
+    else:
+        new_memory = _frozen(
+            GaitMemory, support_side=support_side, t1=t1, exchange_count=exchange_count, trailing=trailing)
     return report, new_memory
 
 
@@ -555,7 +578,7 @@ class _Stored:
 
     @staticmethod
     def make(memory: GaitMemory, report: GaitReport) -> "_Stored":
-        return _Stored(memory=memory, report=report)
+        return _frozen(_Stored, memory=memory, report=report)
 
     def __copy__(self):
         return self
@@ -589,7 +612,8 @@ class _FootAccumulator:
     def evidence(self, min_normal_force: float) -> FootEvidence:
         normal = self.heel_normal + self.toe_normal
         tangential = np.array([self.tangential_x, self.tangential_y, self.tangential_z])
-        return FootEvidence(
+        return _frozen(
+            FootEvidence,
             heel_contact=self.heel_normal >= min_normal_force,
             toe_contact=self.toe_normal >= min_normal_force,
             normal_force=normal,

@@ -1,5 +1,6 @@
 """Unit tests of the gait-state classifier (FootEvidence in, labels out) and of the LeafSystem alone."""
 
+import dataclasses
 import itertools
 import math
 
@@ -214,6 +215,31 @@ def test_bad_inputs_are_named():
         GaitStateParams(exchange_load_share=1.5)
     with pytest.raises(ValueError, match="side"):
         classify({"middle": NO_CONTACT}, GaitMemory(), PARAMS, time=0.0)
+
+
+def test_classify_makes_ordinary_frozen_instances():
+    """classify's report and memory (and the system's evidence) are what the constructors make:
+    every field set, equal, the same repr, immutable; an unchanged memory may be the old one."""
+    from systems.gait_state import _FootAccumulator
+
+    accumulator = _FootAccumulator()
+    accumulator.heel_normal, accumulator.tangential_x, accumulator.weighted_slip = 300.0, 4.0, 0.6
+    made = [accumulator.evidence(PARAMS.min_normal_force)]
+    for support, landing in ((NO_CONTACT, NO_CONTACT), (foot("toe", normal=200.0), foot("flat", normal=400.0)),
+                             (foot("flat"), foot("heel", slip=0.5))):
+        report, memory = run(support, landing)
+        made += [report, memory]
+    for instance in made:
+        cls = type(instance)
+        fields = {field.name: getattr(instance, field.name) for field in dataclasses.fields(cls)}
+        assert vars(instance) == fields
+        assert instance == cls(**fields) and repr(instance) == repr(cls(**fields))
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            instance.time = 2.0
+    assert made[0] == FootEvidence(heel_contact=True, toe_contact=False, normal_force=300.0,
+                                   tangential_force=4.0, slip_speed=0.002)
+    memory = GaitMemory(support_side="left", t1=0.5, exchange_count=2)
+    assert run(foot("flat"), NO_CONTACT, memory=memory)[1] == memory
 
 
 def test_gait_vector_of_a_report():
