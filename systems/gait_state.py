@@ -797,8 +797,9 @@ class GaitStateSystem(ProjectLeafSystem):
             accumulator.tangential_z += f_z - f_foot_n * n_z
             # max(normal_force, 0.0), as Python's max picks it (also for -0.0 and NaN).
             accumulator.weighted_slip += (0.0 if normal_force < 0.0 else normal_force) * info.slip_speed()
-        evidence = {side: feet[side].evidence(min_force) if side in feet else NO_CONTACT
-                    for side in SIDES}
+        left, right = feet.get("left"), feet.get("right")
+        evidence = {"left": left.evidence(min_force) if left is not None else NO_CONTACT,
+                    "right": right.evidence(min_force) if right is not None else NO_CONTACT}
         reasons = []
         if self._params.fallen_on_body_contact and body_contacts:
             reasons.append("body contact: " + ", ".join(sorted(set(body_contacts))))
