@@ -235,6 +235,7 @@ def other_side(side: str) -> str:
     return "right" if side == "left" else "left"
 
 
+# other_side as a lookup, for sides already known to be valid.
 _OTHER_SIDE: Mapping[str, str] = {"left": "right", "right": "left"}
 
 
@@ -809,7 +810,7 @@ class GaitStateSystem(ProjectLeafSystem):
             reasons.append(f"head at {head_height:.3f} m < {self._params.fallen_head_height} m")
         return evidence, "; ".join(reasons)
 
-    def _geometry_role(self, id_value: int, body_index) -> "_GeometryRole":
+    def _geometry_role(self, id_value: int, body_index) -> _GeometryRole:
         """The role of geometry id_value (of body body_index), remembered in _role_by_id_value."""
         index = int(body_index)
         if index in self._humanoid_bodies:
