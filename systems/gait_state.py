@@ -235,6 +235,22 @@ def other_side(side: str) -> str:
     return "right" if side == "left" else "left"
 
 
+# other_side as a lookup, for sides already known to be valid.
+_OTHER_SIDE: Mapping[str, str] = {"left": "right", "right": "left"}
+
+
+def _frozen(cls, **fields):
+    """cls(**fields) for a frozen dataclass cls without __post_init__, given all its fields.
+
+    The same instance (fields, equality, hash, repr, immutability) as cls's generated __init__
+    makes, at a fraction of its cost (it sets each field through object.__setattr__); for the
+    objects made at each update (FootEvidence, GaitReport, GaitMemory, _Stored).
+    """
+    instance = object.__new__(cls)
+    instance.__dict__.update(fields)
+    return instance
+
+
 @dataclass(frozen=True)
 class GaitStateParams:
     """Thresholds and timing of the gait-state classifier.
@@ -415,14 +431,6 @@ def implied_variables_and_constraints(
 _IMPLIED_BY_FLAGS: dict = {}
 
 
-def _landing_kind(landing: FootEvidence) -> str:
-    if landing.flat:
-        return "flat"
-    if landing.in_contact:
-        return "point"
-    return "none"
-
-
 def classify(
     evidence: Mapping[str, FootEvidence],
     memory: GaitMemory,
@@ -435,11 +443,12 @@ def classify(
 
     evidence: FootEvidence for "left" and "right" (a missing side = no contact).
     fallen_reason: non-empty if the caller detected a fall (body contact or head height).
+    The new memory is ``memory`` itself if this update changed nothing in it.
     """
     for side in evidence:
         if side not in SIDES:
             raise ValueError(f"evidence side must be one of {SIDES}, got {side!r}")
-    feet = {side: evidence.get(side, NO_CONTACT) for side in SIDES}
+    feet = {"left": evidence.get("left", NO_CONTACT), "right": evidence.get("right", NO_CONTACT)}
     eps = params.slip_speed_epsilon
     support_side = memory.support_side
     t1 = memory.t1
@@ -447,50 +456,62 @@ def classify(
     trailing = memory.trailing
     exchanged = False
 
+    # FootEvidence's in_contact, flat, contact_kind and sticking(eps) are spelled out below on
+    # heel_contact, toe_contact and slip_speed (the same expressions, without a call each).
     if not fallen_reason:
         support = feet[support_side]
-        swing = feet[other_side(support_side)]
-        support_kind = support.contact_kind
+        swing = feet[_OTHER_SIDE[support_side]]
+        support_heel, support_toe = support.heel_contact, support.toe_contact
+        swing_in_contact = swing.heel_contact or swing.toe_contact
         total_normal = support.normal_force + swing.normal_force
         swing_share = swing.normal_force / total_normal if total_normal > 0.0 else 0.0
         weight_transfer = (
-            support_kind == "toe"
-            and swing.flat
-            and swing.sticking(eps)
+            not support_heel and support_toe  # support on its toe only
+            and swing.heel_contact and swing.toe_contact  # swing flat ...
+            and swing.slip_speed < eps  # ... and sticking
             and swing_share >= params.exchange_load_share
         )
-        lost_support = support_kind == "none" and swing.in_contact
+        lost_support = not support_heel and not support_toe and swing_in_contact
         if weight_transfer or lost_support:
-            support_side = other_side(support_side)
+            support_side = _OTHER_SIDE[support_side]
             t1 = float(time)
             exchange_count += 1
             exchanged = True
-            trailing = feet[other_side(support_side)].in_contact
+            trailing = support_heel or support_toe  # the new swing foot still touches
         else:
-            trailing = trailing and swing.in_contact
+            trailing = trailing and swing_in_contact
 
-    swing_side = other_side(support_side)
+    # Without a fall, support_side has been looked up (a valid side); other_side names a bad one.
+    swing_side = other_side(support_side) if fallen_reason else _OTHER_SIDE[support_side]
     support = feet[support_side]
     landing = feet[swing_side]
-    support_kind = support.contact_kind
-    toe_pivot = support_kind == "toe"
-    variables, constraints = implied_variables_and_constraints(support, landing, eps)
+    support_heel, support_toe = support.heel_contact, support.toe_contact
+    support_in_contact = support_heel or support_toe
+    toe_pivot = bool(support_toe and not support_heel)  # support contact kind "toe"
+    landing_in_contact = landing.heel_contact or landing.toe_contact
+    landing_flat = landing.heel_contact and landing.toe_contact
+    landing_sticking = landing_in_contact and landing.slip_speed < eps
+    implied = _IMPLIED_BY_FLAGS.get((toe_pivot, landing_in_contact, landing_flat, landing_sticking))
+    if implied is None:
+        implied = implied_variables_and_constraints(support, landing, eps)
+    variables, constraints = implied
 
     if fallen_reason:
         state = "fallen"
-    elif not support.in_contact and not landing.in_contact:
+    elif not support_in_contact and not landing_in_contact:
         state = "airborne"
-    elif support_kind == "heel":
+    elif support_heel and not support_toe:
         state = "support_heel_only"
-    elif support.in_contact and not support.sticking(eps) and not landing.sticking(eps):
+    elif support_in_contact and not support.slip_speed < eps and not landing_sticking:
         state = "support_sliding"
     else:
-        key = (toe_pivot, _landing_kind(landing), landing.sticking(eps))
-        state = _LABEL_BY_CONTACT[key]
+        landing_kind = "flat" if landing_flat else "point" if landing_in_contact else "none"
+        state = _LABEL_BY_CONTACT[(toe_pivot, landing_kind, landing_sticking)]
         if state == "III'" and trailing:
             state = "VII"
     on_table = state in TABLE_2_BY_STATE
-    report = GaitReport(
+    report = _frozen(
+        GaitReport,
         state=state,
         on_table=on_table,
         support_side=support_side,
@@ -500,13 +521,16 @@ def classify(
         toe_pivot=toe_pivot,
         variables=variables if on_table else (),
         landing_constraints=constraints,
-        evidence=dict(feet),
+        evidence=feet,
         time=float(time),
         exchanged=exchanged,
         fallen_reason=fallen_reason,
     )
-    new_memory = GaitMemory(
-        support_side=support_side, t1=t1, exchange_count=exchange_count, trailing=trailing)
+    if not exchanged and trailing is memory.trailing and type(memory) is GaitMemory:
+        new_memory = memory  # the same fields, the same objects
+    else:
+        new_memory = _frozen(
+            GaitMemory, support_side=support_side, t1=t1, exchange_count=exchange_count, trailing=trailing)
     return report, new_memory
 
 
@@ -555,13 +579,21 @@ class _Stored:
 
     @staticmethod
     def make(memory: GaitMemory, report: GaitReport) -> "_Stored":
-        return _Stored(memory=memory, report=report)
+        return _frozen(_Stored, memory=memory, report=report)
 
     def __copy__(self):
         return self
 
     def __deepcopy__(self, memo):
         return self
+
+
+class _GeometryRole(NamedTuple):
+    """What a geometry's contacts count for (GaitStateSystem.evidence_from_contact)."""
+
+    humanoid: bool  # the geometry is on a humanoid body
+    side: str | None  # "left" / "right" if on that foot, None otherwise
+    part: str | None  # "heel" / "toe" for a listed foot sphere, None otherwise (placed by position)
 
 
 class _FootAccumulator:
@@ -581,7 +613,8 @@ class _FootAccumulator:
     def evidence(self, min_normal_force: float) -> FootEvidence:
         normal = self.heel_normal + self.toe_normal
         tangential = np.array([self.tangential_x, self.tangential_y, self.tangential_z])
-        return FootEvidence(
+        return _frozen(
+            FootEvidence,
             heel_contact=self.heel_normal >= min_normal_force,
             toe_contact=self.toe_normal >= min_normal_force,
             normal_force=normal,
@@ -638,6 +671,9 @@ class GaitStateSystem(ProjectLeafSystem):
         # Heel / toe of each foot sphere, by GeometryId.get_value().
         self._part_by_id_value = {
             geometry_id.get_value(): part for geometry_id, (_, part) in self._geometry_part.items()}
+        # _GeometryRole of each geometry met in a contact, by GeometryId.get_value(); filled at the
+        # geometry's first contact from that contact's body index (a geometry's body never changes).
+        self._role_by_id_value = {}
         self._head_body = plant.GetBodyByName("head", instance)
         self._p_FootHeel = np.asarray(humanoid.p_FootHeel, dtype=float)
         self._p_FootToe = np.asarray(humanoid.p_FootToe, dtype=float)
@@ -712,40 +748,40 @@ class GaitStateSystem(ProjectLeafSystem):
         feet = {}
         body_contacts = []
         min_force = self._params.min_normal_force
-        humanoid_bodies = self._humanoid_bodies
-        foot_body_side = self._foot_body_side
-        part_by_id_value = self._part_by_id_value
+        roles = self._role_by_id_value
+        contact_info = contact_results.point_pair_contact_info
         for i in range(contact_results.num_point_pair_contacts()):
-            info = contact_results.point_pair_contact_info(i)
-            index_A, index_B = int(info.bodyA_index()), int(info.bodyB_index())
-            A_is_humanoid = index_A in humanoid_bodies
-            if A_is_humanoid == (index_B in humanoid_bodies):
-                continue  # self-contact, or no humanoid body involved
+            info = contact_info(i)
             pair = info.point_pair()
+            id_A, id_B = pair.id_A.get_value(), pair.id_B.get_value()
+            role_A = roles.get(id_A) or self._geometry_role(id_A, info.bodyA_index())
+            role_B = roles.get(id_B) or self._geometry_role(id_B, info.bodyB_index())
+            A_is_humanoid = role_A.humanoid
+            if A_is_humanoid == role_B.humanoid:
+                continue  # self-contact, or no humanoid body involved
             nhat_BA_W = pair.nhat_BA_W
             f_Bc_W = info.contact_force()
             # f_Bc_W . nhat_BA_W: the force on B along the normal; the foot's
             # force is -f_Bc_W if the foot is A (negation is exact, so the
-            # foot's normal component is +-f_n bit for bit).
-            f_Bc_n = float(f_Bc_W @ nhat_BA_W)
+            # foot's normal component is +-f_n bit for bit). numpy's dot (the
+            # BLAS one, as the @ operator), not a Python sum: BLAS may fuse.
+            f_Bc_n = float(f_Bc_W.dot(nhat_BA_W))
             normal_force = -f_Bc_n
+            f_x, f_y, f_z = f_Bc_W.tolist()
             if A_is_humanoid:
-                body_index = index_A
-                f_x, f_y, f_z = f_Bc_W.tolist()
+                role = role_A
                 f_x, f_y, f_z = -f_x, -f_y, -f_z  # exact, as numpy's negation
-                f_foot_n = -f_Bc_n
+                f_foot_n = normal_force
             else:
-                body_index = index_B
-                f_x, f_y, f_z = f_Bc_W.tolist()
+                role = role_B
                 f_foot_n = f_Bc_n
-            side = foot_body_side.get(body_index)
+            side = role.side
             if side is None:
                 if normal_force >= min_force:
                     body_contacts.append(self._plant.get_body(info.bodyA_index() if A_is_humanoid
                                                               else info.bodyB_index()).name())
                 continue
-            geometry_id = pair.id_A if A_is_humanoid else pair.id_B
-            part = part_by_id_value.get(geometry_id.get_value())
+            part = role.part
             if part is None:
                 part = self._nearest_part(side, np.asarray(info.contact_point(), dtype=float))
             accumulator = feet.get(side)
@@ -760,9 +796,11 @@ class GaitStateSystem(ProjectLeafSystem):
             accumulator.tangential_x += f_x - f_foot_n * n_x
             accumulator.tangential_y += f_y - f_foot_n * n_y
             accumulator.tangential_z += f_z - f_foot_n * n_z
-            accumulator.weighted_slip += max(normal_force, 0.0) * float(info.slip_speed())
-        evidence = {side: feet[side].evidence(min_force) if side in feet else NO_CONTACT
-                    for side in SIDES}
+            # max(normal_force, 0.0), as Python's max picks it (also for -0.0 and NaN).
+            accumulator.weighted_slip += (0.0 if normal_force < 0.0 else normal_force) * info.slip_speed()
+        left, right = feet.get("left"), feet.get("right")
+        evidence = {"left": left.evidence(min_force) if left is not None else NO_CONTACT,
+                    "right": right.evidence(min_force) if right is not None else NO_CONTACT}
         reasons = []
         if self._params.fallen_on_body_contact and body_contacts:
             reasons.append("body contact: " + ", ".join(sorted(set(body_contacts))))
@@ -771,6 +809,18 @@ class GaitStateSystem(ProjectLeafSystem):
         if head_height < self._params.fallen_head_height:
             reasons.append(f"head at {head_height:.3f} m < {self._params.fallen_head_height} m")
         return evidence, "; ".join(reasons)
+
+    def _geometry_role(self, id_value: int, body_index) -> _GeometryRole:
+        """The role of geometry id_value (of body body_index), remembered in _role_by_id_value."""
+        index = int(body_index)
+        if index in self._humanoid_bodies:
+            side = self._foot_body_side.get(index)
+            role = _GeometryRole(
+                True, side, self._part_by_id_value.get(id_value) if side is not None else None)
+        else:
+            role = _GeometryRole(False, None, None)
+        self._role_by_id_value[id_value] = role
+        return role
 
     def _nearest_part(self, side: str, p_WC: np.ndarray) -> str:
         X_WF = self._plant.EvalBodyPoseInWorld(self._plant_context, self._foot_bodies[side])
