@@ -267,26 +267,32 @@ def test_paper_law_alone_falls_and_the_augmented_law_walks():
     assert 0.10 < np.mean(short["step_lengths_m"][3:]) < 0.20
 
 
-def test_replayed_plant_inputs_reproduce_the_walk():
+@pytest.mark.parametrize("mode", [[], ["--sequential"]], ids=["interleaved", "sequential"])
+def test_replayed_plant_inputs_reproduce_the_walk(mode):
     """bench_walk's "same walk" reference: the walking plant (add_walking_plant) fed
     the logged actuation and PD desired state from C++ sources ends exactly where the
     closed-loop walk ends, so the benchmark compares the diagram with the plant doing
     the same contact work; this also checks that a logger publishing at t logs what
-    the plant's step at t reads."""
+    the plant's step at t reads. Interleaved (0.25 s turns: 0.25, 0.5, 0.6 s), each
+    simulator covers the whole duration in its turns, and one per-turn ratio is
+    printed per turn."""
     import re
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[1]
     result = subprocess.run(
-        [sys.executable, str(root / "benchmarks" / "bench_walk.py"), "--duration", "0.6"],
+        [sys.executable, str(root / "benchmarks" / "bench_walk.py"), "--duration", "0.6", *mode],
         capture_output=True, text=True, timeout=300, cwd=root)
     assert result.returncode == 0, result.stderr
+    for name in ("whole walking diagram", "plant alone standing", "plant alone, same walk"):
+        assert re.search(name + r"\s*:\s*0\.600 s simulated", result.stdout), result.stdout
     match = re.search(r"plant alone, same walk\s*:\s*([\d.]+) s simulated.*final state off by (\S+)\)",
                       result.stdout)
     assert match, result.stdout
-    assert float(match.group(1)) == pytest.approx(0.6)
     assert float(match.group(2)) == 0.0
     assert "ratio plant same walk / whole diagram" in result.stdout
+    turns = re.findall(r"per turn: median\s+[\d.]+, [\d.]+ \.\. [\d.]+ \((\d+) turns\)", result.stdout)
+    assert turns == ([] if mode else ["3", "3"])
 
 
 def test_gait_parameters_reach_the_gait_state_system():
