@@ -134,6 +134,13 @@ class GaitConfig:
     # which the legs exchange (weight transfer; the paper does not say when
     # the roles swap between VI' and VII; systems/gait_state.py).
     exchange_load_share: float = 0.5
+    # Updates just before the exchange at which the landing foot must already
+    # be flat and sticking (V' or VI'). 0: the exchange may come at the first
+    # such update, so a foot that stops sliding at the peak of the impact
+    # (already past the share) goes VI -> VII; 1: VI' is seen for at least one
+    # update first, as in the paper's cycle (VI' -> VII), and t1 comes one
+    # period later (paper_contact.yaml; systems/gait_state.py).
+    exchange_hold_updates: int = 0
 
 
 @dataclass
@@ -276,6 +283,7 @@ def validate_scenario(scenario: Scenario) -> Scenario:
     _require(g.slip_speed_epsilon_mps > 0, "gait.slip_speed_epsilon_mps", "must be > 0")
     _require(g.min_normal_force_n > 0, "gait.min_normal_force_n", "must be > 0")
     _require(0 < g.exchange_load_share <= 1, "gait.exchange_load_share", "must be in (0, 1]")
+    _require(g.exchange_hold_updates >= 0, "gait.exchange_hold_updates", "must be >= 0")
     _require(s.fall.check_period_s > 0, "fall.check_period_s", "must be > 0")
     _require(s.logging.log_period_s > 0, "logging.log_period_s", "must be > 0")
     _require(s.logging.meshcat_period_s > 0, "logging.meshcat_period_s", "must be > 0")

@@ -238,7 +238,8 @@ def build_walking_diagram(scenario: Scenario, *, meshcat=None):
             min_normal_force=gait.min_normal_force_n,
             initial_support_side=gait.initial_support_side,
             period=gait.period_s,
-            exchange_load_share=gait.exchange_load_share)))
+            exchange_load_share=gait.exchange_load_share,
+            exchange_hold_updates=gait.exchange_hold_updates)))
     builder.Connect(plant.get_contact_results_output_port(),
                     gait_state.GetInputPort("contact_results"))
     builder.Connect(plant.get_state_output_port(), gait_state.GetInputPort("state"))

@@ -92,7 +92,9 @@ current support foot and w the other one:
 
 1. weight transfer: if s touches with its toe only and w is flat and
    sticking and carries at least ``exchange_load_share`` of the two feet's
-   normal force, the roles swap;
+   normal force, and w was also flat and sticking at the previous
+   ``exchange_hold_updates`` updates (default 0: no such condition), the
+   roles swap;
 2. lost support: if s is off the ground and w touches (any contact), the
    roles swap (the only foot on the ground supports).
 
@@ -122,6 +124,19 @@ in VII the roles do not swap back (rule 1 needs the support foot on its toe,
 and the support foot of VII is flat). If the old support foot has already
 left the ground when the front foot holds (rule 2), the state after the
 exchange is I directly, without VII.
+
+``exchange_hold_updates``: with the default 0, an update that first sees the
+front foot flat and sticking with the share already reached exchanges at
+once, and the VI' it saw is reported as VII. That is what Drake's contact
+does at most touchdowns: the landing foot stops sliding at the peak of the
+impact, already carrying most of the two feet's normal force. The paper's
+cycle passes through VI' *before* the exchange ("the transition ... into
+(VII)" is a transition out of a state in which the landing foot holds); with
+N >= 1 the front foot must have held (V' or VI') at the N updates before the
+one that exchanges, so VI' lasts at least N updates and the exchange, t1,
+comes N periods later. The memory counts the consecutive updates at which
+the swing foot held (``GaitMemory.swing_hold_updates``; reset at an exchange
+and whenever it does not hold).
 
 Time t1 starts at 0.0 (the simulation start), exchange_count at 0.
 
@@ -265,6 +280,9 @@ class GaitStateParams:
         results are empty before the plant's first step).
     exchange_load_share: the landing foot's share of the two feet's normal
         force at or above which the legs exchange (rule 1, see module doc).
+    exchange_hold_updates: number of updates just before the exchange at
+        which the landing foot must already have been flat and sticking
+        (rule 1; 0: none, the exchange may come at the first such update).
     fallen_head_height: the robot has fallen when the head frame origin (the
         neck) is below this height [m]; -inf disables the criterion.
     fallen_on_body_contact: the robot has fallen when any humanoid body
@@ -276,6 +294,7 @@ class GaitStateParams:
     initial_support_side: str = "right"
     period: float = 3e-3
     exchange_load_share: float = 0.5
+    exchange_hold_updates: int = 0
     fallen_head_height: float = 0.9
     fallen_on_body_contact: bool = True
 
@@ -294,6 +313,12 @@ class GaitStateParams:
         if not (0.0 < self.exchange_load_share <= 1.0):
             raise ValueError(
                 f"GaitStateParams.exchange_load_share must be in (0, 1], got {self.exchange_load_share!r}")
+        if (isinstance(self.exchange_hold_updates, bool)
+                or not isinstance(self.exchange_hold_updates, int)
+                or self.exchange_hold_updates < 0):
+            raise ValueError(
+                "GaitStateParams.exchange_hold_updates must be an integer >= 0, "
+                f"got {self.exchange_hold_updates!r}")
         if math.isnan(self.fallen_head_height):
             raise ValueError("GaitStateParams.fallen_head_height must not be NaN")
 
@@ -350,12 +375,15 @@ class GaitMemory:
     exchange_count: number of exchanges so far.
     trailing: the swing foot has touched the ground continuously since it
         stopped being the support foot (its sticking edge contact is VII).
+    swing_hold_updates: number of consecutive updates, up to this one, at
+        which the swing foot was flat and sticking (0 after an exchange).
     """
 
     support_side: str = "right"
     t1: float = 0.0
     exchange_count: int = 0
     trailing: bool = False
+    swing_hold_updates: int = 0
 
 
 @dataclass(frozen=True)
@@ -454,6 +482,7 @@ def classify(
     t1 = memory.t1
     exchange_count = memory.exchange_count
     trailing = memory.trailing
+    swing_hold_updates = 0
     exchanged = False
 
     # FootEvidence's in_contact, flat, contact_kind and sticking(eps) are spelled out below on
@@ -465,11 +494,13 @@ def classify(
         swing_in_contact = swing.heel_contact or swing.toe_contact
         total_normal = support.normal_force + swing.normal_force
         swing_share = swing.normal_force / total_normal if total_normal > 0.0 else 0.0
+        swing_holds = (swing.heel_contact and swing.toe_contact  # swing flat ...
+                       and swing.slip_speed < eps)  # ... and sticking
         weight_transfer = (
             not support_heel and support_toe  # support on its toe only
-            and swing.heel_contact and swing.toe_contact  # swing flat ...
-            and swing.slip_speed < eps  # ... and sticking
+            and swing_holds
             and swing_share >= params.exchange_load_share
+            and memory.swing_hold_updates >= params.exchange_hold_updates
         )
         lost_support = not support_heel and not support_toe and swing_in_contact
         if weight_transfer or lost_support:
@@ -480,6 +511,8 @@ def classify(
             trailing = support_heel or support_toe  # the new swing foot still touches
         else:
             trailing = trailing and swing_in_contact
+            if swing_holds:
+                swing_hold_updates = memory.swing_hold_updates + 1
 
     # Without a fall, support_side has been looked up (a valid side); other_side names a bad one.
     swing_side = other_side(support_side) if fallen_reason else _OTHER_SIDE[support_side]
@@ -526,11 +559,13 @@ def classify(
         exchanged=exchanged,
         fallen_reason=fallen_reason,
     )
-    if not exchanged and trailing is memory.trailing and type(memory) is GaitMemory:
+    if (not exchanged and trailing is memory.trailing
+            and swing_hold_updates == memory.swing_hold_updates and type(memory) is GaitMemory):
         new_memory = memory  # the same fields, the same objects
     else:
         new_memory = _frozen(
-            GaitMemory, support_side=support_side, t1=t1, exchange_count=exchange_count, trailing=trailing)
+            GaitMemory, support_side=support_side, t1=t1, exchange_count=exchange_count,
+            trailing=trailing, swing_hold_updates=swing_hold_updates)
     return report, new_memory
 
 

@@ -191,6 +191,36 @@ def test_exchange_load_share_parameter():
     assert report.state == "VI'" and not report.exchanged
 
 
+def test_exchange_hold_updates_shows_vi_prime_before_the_exchange():
+    """With exchange_hold_updates = N the landing foot must have held (flat, sticking) at the
+    N updates before the exchanging one: VI' for N updates, then VII at the (N+1)-th; a
+    slide in between starts the count again; N = 0 is the rule without the condition."""
+    support, holding = foot("toe", normal=100.0), foot("flat", normal=500.0)
+    sliding = foot("flat", normal=500.0, slip=0.2)
+    evidence = {"right": support, "left": holding}
+    report, memory = classify(evidence, GaitMemory(), PARAMS, time=0.1)
+    assert report.exchanged and report.state == "VII" and memory.swing_hold_updates == 0
+    for n in (1, 2):
+        params = GaitStateParams(exchange_hold_updates=n)
+        memory, states = GaitMemory(), []
+        for k in range(n + 1):
+            report, memory = classify(evidence, memory, params, time=0.1 + 0.003 * k)
+            states.append(report.state)
+        assert states == ["VI'"] * n + ["VII"]
+        assert report.exchanged and report.t1 == pytest.approx(0.1 + 0.003 * n)
+        assert memory.support_side == "left" and memory.swing_hold_updates == 0
+    params = GaitStateParams(exchange_hold_updates=1)
+    _, memory = classify(evidence, GaitMemory(), params, time=0.1)
+    report, memory = classify({"right": support, "left": sliding}, memory, params, time=0.103)
+    assert report.state == "VI" and memory.swing_hold_updates == 0
+    report, memory = classify(evidence, memory, params, time=0.106)
+    assert report.state == "VI'" and not report.exchanged and memory.swing_hold_updates == 1
+    assert classify(evidence, memory, params, time=0.109)[0].exchanged
+    for bad in (-1, 0.5, True):
+        with pytest.raises(ValueError, match="exchange_hold_updates"):
+            GaitStateParams(exchange_hold_updates=bad)
+
+
 def test_lost_support_exchanges():
     report, memory = run(NO_CONTACT, foot("heel", normal=300.0), time=0.7)
     assert report.exchanged and report.support_side == "left" and report.t1 == 0.7

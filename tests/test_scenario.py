@@ -15,7 +15,7 @@ SHIPPED = tuple(sorted(path.stem for path in SCENARIO_DIR.glob("*.yaml")))
 
 def test_the_documented_scenarios_are_shipped():
     assert set(SHIPPED) >= {"default", "high_gain", "middle_gain", "low_gain", "paper_exact",
-                            "short_steps", "lagged_contact"}
+                            "short_steps", "lagged_contact", "paper_contact"}
 
 
 @pytest.mark.parametrize("name", SHIPPED)
@@ -77,6 +77,7 @@ def test_every_field_is_commented():
     ("controller: {swing_ankle_kp: -1.0}", "controller.swing_ankle_kp"),
     ("gait: {exchange_load_share: 1.5}", "gait.exchange_load_share"),
     ("gait: {exchange_load_share: 0}", "gait.exchange_load_share"),
+    ("gait: {exchange_hold_updates: -1}", "gait.exchange_hold_updates"),
 ])
 def test_bad_scenarios_name_the_key(text, key):
     with pytest.raises(ScenarioError) as info:
