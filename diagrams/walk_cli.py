@@ -8,7 +8,8 @@ Writes into DIR (built in a temporary sibling folder, renamed at the end):
 - ``summary.json``: fell, fell_at_s, fall_reason, duration_s (simulated),
   steps, mean_step_length_m, mean_speed_kmh, state_sequence (run-length list
   ``[label, start_s, end_s]``), cycle_fraction (all steps and after the first
-  5), the neck limit-cycle measure, wall_s, realtime_factor, the scenario;
+  5), cycle_subsequence_fraction (the same, a looser measure), the neck
+  limit-cycle measure, wall_s, realtime_factor, the scenario;
 - ``walk.npz``: the logged time series (state, gait vector, actuation, head
   error, torque terms, desired head, the joint PDs' desired state when the
   scenario uses Drake's joint PDs, neck and feet positions);
@@ -26,7 +27,12 @@ Definitions:
   last exchange divided by the time between them;
 - *cycle*: a step whose run-length state sequence between its two exchanges
   is VII, I, II, IV, VI, VI' (the paper's I -> II -> IV -> VI -> VI' -> VII -> I
-  read from one exchange into VII to the next);
+  read from one exchange into VII to the next); the issue's measure,
+  ``cycle_fraction``, counts only such steps;
+- *cycle as a subsequence* (``cycle_subsequence_fraction``, a looser measure
+  that shows how close the walk comes): a step whose sequence holds VII, I,
+  II, IV, VI, VI' in this order, other labels allowed between them (a heel
+  rock, a flicker back to an earlier state);
 - *neck limit cycle*: Poincaré section at the exchanges, left- and
   right-support exchanges separately (a gait cycle is two steps). For each
   exchange, the neck position (x relative to the new support foot, world y,
@@ -110,6 +116,20 @@ def cycle_fraction(sequences, skip=0):
     if not considered:
         return None
     return float(np.mean([s == PAPER_CYCLE_STEP for s in considered]))
+
+
+def contains_in_order(sequence, pattern) -> bool:
+    """True when `pattern`'s items appear in `sequence` in this order (others allowed between)."""
+    remaining = iter(sequence)
+    return all(any(label == wanted for label in remaining) for wanted in pattern)
+
+
+def cycle_subsequence_fraction(sequences, skip=0):
+    """Fraction of steps (after `skip`) holding the paper's cycle as an ordered subsequence; None if none."""
+    considered = sequences[skip:]
+    if not considered:
+        return None
+    return float(np.mean([contains_in_order(s, PAPER_CYCLE_STEP) for s in considered]))
 
 
 def step_metrics(times, exchange_count, support_is_left, foot_x, waist_x):
@@ -365,6 +385,8 @@ def run(args) -> int:
             "step_state_sequences": [list(s) for s in sequences],
             "cycle_fraction": cycle_fraction(sequences),
             "cycle_fraction_after_5": cycle_fraction(sequences, skip=5),
+            "cycle_subsequence_fraction": cycle_subsequence_fraction(sequences),
+            "cycle_subsequence_fraction_after_5": cycle_subsequence_fraction(sequences, skip=5),
             "neck_limit_cycle": limit_cycle,
             "wall_s": wall,
             "realtime_factor": float(t_end / wall) if wall > 0 else None,
