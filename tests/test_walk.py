@@ -11,7 +11,8 @@ from pydrake.systems.analysis import Simulator
 
 from diagrams.scenario import load_scenario
 from diagrams.walk_cli import (
-    PAPER_CYCLE_STEP, cycle_fraction, run_length, step_metrics, step_sequences)
+    PAPER_CYCLE_STEP, contains_in_order, cycle_fraction, cycle_subsequence_fraction, run_length,
+    step_metrics, step_sequences)
 from diagrams.walking import build_walking_diagram
 
 
@@ -182,6 +183,13 @@ def test_analysis_helpers():
     assert cycle_fraction(sequences) == 0.5
     assert cycle_fraction(sequences, skip=1) == 0.0
     assert cycle_fraction(sequences, skip=5) is None
+    # The looser measure: the cycle's states in order, other labels between them.
+    rocking = ("VII", "I", "support_heel_only", "I", "II", "IV", "VI", "VI'")
+    assert contains_in_order(rocking, PAPER_CYCLE_STEP)
+    assert not contains_in_order(("VII", "I", "II", "VI", "IV", "VI'"), PAPER_CYCLE_STEP)
+    assert not contains_in_order(("VII", "I", "II", "IV", "VI"), PAPER_CYCLE_STEP)
+    assert cycle_subsequence_fraction(sequences + [rocking]) == pytest.approx(2 / 3)
+    assert cycle_subsequence_fraction([rocking], skip=1) is None
     foot = {"left": np.linspace(0, 1.3, len(labels)), "right": np.zeros(len(labels))}
     support_left = np.array([1.0 if c % 2 else 0.0 for c in count])
     steps, lengths, speed, idx = step_metrics(times, count, support_left, foot,
@@ -299,11 +307,12 @@ def test_gait_parameters_reach_the_gait_state_system():
     from diagrams.scenario import load_scenario_from_string
 
     scenario = load_scenario_from_string(
-        "gait: {exchange_load_share: 0.7, slip_speed_epsilon_mps: 0.02, min_normal_force_n: 7.0}\n")
+        "gait: {exchange_load_share: 0.7, slip_speed_epsilon_mps: 0.02, min_normal_force_n: 7.0,\n"
+        "       exchange_hold_updates: 2}\n")
     _, handles = build_walking_diagram(scenario)
     params = handles.gait_state.params
-    assert (params.exchange_load_share, params.slip_speed_epsilon, params.min_normal_force) == (
-        0.7, 0.02, 7.0)
+    assert (params.exchange_load_share, params.slip_speed_epsilon, params.min_normal_force,
+            params.exchange_hold_updates) == (0.7, 0.02, 7.0, 2)
 
 
 def test_lagged_contact_lets_the_landing_foot_slide():
@@ -323,3 +332,31 @@ def test_lagged_contact_lets_the_landing_foot_slide():
     # Both land on an edge first while the support pivots on its toe (IV).
     assert STATE_CODES["IV"] in codes["lagged_contact"]
     assert STATE_CODES["IV"] in codes["high_gain"]
+
+
+def test_paper_contact_holds_vi_prime_before_the_exchange():
+    """The first touchdown again: with lagged contact the landing foot stops sliding at
+    the peak of the impact, already past the exchange share, so the default rule goes
+    VI -> VII in one update; paper_contact (the same walker, exchange_hold_updates 1)
+    reports VI' for at least one update first, so the step reads IV -> VI -> VI' -> VII
+    as in the paper's cycle, and its first exchange comes one gait period later."""
+    from systems.gait_state import STATE_BY_CODE
+
+    sequence, t1 = {}, {}
+    for name in ("paper_contact", "lagged_contact"):
+        scenario, _, _, _, logs = _simulate(name, 0.8)
+        gait = logs["gait_vector"].data().T
+        labels = []
+        for code, count in zip(np.round(gait[:, 0]).astype(int), np.round(gait[:, 3]).astype(int)):
+            label = (STATE_BY_CODE[code], int(count))
+            if not labels or labels[-1] != label:
+                labels.append(label)
+        sequence[name] = labels
+        t1[name] = gait[np.flatnonzero(gait[:, 3] > 0.5)[0], 2]
+    def around_first_exchange(labels):
+        k = next(i for i, (_, count) in enumerate(labels) if count == 1)
+        return [state for state, _ in labels[k - 3:k + 1]]
+    assert around_first_exchange(sequence["paper_contact"]) == ["IV", "VI", "VI'", "VII"]
+    assert around_first_exchange(sequence["lagged_contact"]) == ["III", "IV", "VI", "VII"]
+    assert t1["paper_contact"] - t1["lagged_contact"] == pytest.approx(
+        load_scenario("paper_contact").gait.period_s, abs=1e-9)

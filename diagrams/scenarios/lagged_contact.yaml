@@ -10,7 +10,7 @@
 # friction (measured: 999 N normal, 31 N tangential, 0.92 m/s slip in the
 # first flat millisecond) and the foot slides for a few milliseconds. Same
 # ground friction (0.7), stiffness and dissipation; same free values, not
-# re-searched. Measured in README.md ("Contact approximation").
+# re-searched. Measured in README.md ("A touchdown without friction").
 # The paper's high gain, Kp = diag[20, 290, 1100], with this project's added
 # terms, each behind its own switch and documented (reason, measurement) in
 # systems/vls_controller.py; what each one changes is in the README. The
