@@ -201,8 +201,9 @@ def _measure(scenario, recorded, duration, chunk):
 
     Returns (walk, standing, replay) _TimedSimulator objects and the replay's
     final-state error. Interleaved (chunk > 0), the simulators advance in
-    turns of chunk simulated seconds, the order rotating from turn to turn;
-    the walk's fall (if any) ends every run at the time it fell.
+    turns of chunk simulated seconds, the order rotating from turn to turn.
+    All three end where the recording walk ended (its fall, if it fell: the
+    walk is deterministic, so the timed walk falls there too).
     """
     walk_simulator, _, handles = _walking_simulator(scenario)
     replay_simulator, replay_error = _replay_simulator(scenario, recorded)
@@ -223,11 +224,6 @@ def _measure(scenario, recorded, duration, chunk):
             target = min((k + 1) * chunk, end)
             for timed in order:
                 timed.advance_to(target)
-            if walk.time() < target - 1e-12:  # fell: the others stop there too
-                for timed in (standing, replay):
-                    if timed.time() > walk.time():
-                        raise RuntimeError("the walk fell within a chunk; rerun --sequential")
-                break
             order = order[1:] + order[:1]
             k += 1
     error = replay_error() if replay.time() >= recorded["simulated_s"] - 1e-12 else float("nan")
