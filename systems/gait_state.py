@@ -331,6 +331,8 @@ class FootEvidence:
     normal_force: total normal force on the foot [N].
     tangential_force: magnitude of the total tangential force on the foot [N].
     slip_speed: normal-force-weighted mean slip speed of its contacts [m/s].
+    heel_normal_force, toe_normal_force: the normal force on the heel (toe)
+        spheres [N]; they add up to normal_force.
     """
 
     heel_contact: bool = False
@@ -338,6 +340,8 @@ class FootEvidence:
     normal_force: float = 0.0
     tangential_force: float = 0.0
     slip_speed: float = 0.0
+    heel_normal_force: float = 0.0
+    toe_normal_force: float = 0.0
 
     @property
     def in_contact(self) -> bool:
@@ -656,6 +660,8 @@ class _FootAccumulator:
             # |tangential|, computed as np.linalg.norm does for a 1-D float array.
             tangential_force=math.sqrt(tangential.dot(tangential)),
             slip_speed=self.weighted_slip / normal if normal > 0.0 else 0.0,
+            heel_normal_force=self.heel_normal,
+            toe_normal_force=self.toe_normal,
         )
 
 

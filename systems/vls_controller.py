@@ -336,6 +336,17 @@ class VlsControllerConfig:
     # at touchdown and the foot lands at the pelvis's -0.2 m/s). The point
     # moves forward as the hip falls, so the foot arrives sliding forward.
     swing_foot_reach_fraction: float = 0.0
+    # The swing-foot path's desired hip and knee rates (the PD's velocity
+    # targets) are clipped to +-this [rad/s]; 0 = no limit. Reason: the path
+    # starts where the trailing foot was at t1, out of the straight leg's
+    # reach once the hip has moved on; the inverse kinematics then holds the
+    # leg straight, and when the path point comes back into reach the knee
+    # angle grows as the square root of the distance, so its finite-difference
+    # rate is tens of rad/s for one update (measured on paper_contact: 29 rad/s
+    # knee, -15 rad/s hip, ~430 N m of hip torque from the PD's damping), a
+    # kick whose reaction unloads the support foot (530 -> 200 N in 1 ms) and
+    # rocks it onto its heel.
+    swing_foot_max_joint_rate_rad_s: float = 0.0
     # Lift-off delay [s]: the swing-foot path (and the new support's push-off
     # clock) start this long after t1; meanwhile the swing (trailing) hip and
     # knee hold their own sampled state (passive, as a loaded swing leg), so
@@ -409,6 +420,20 @@ class VlsControllerConfig:
     # "lesser": the lesser of the two (the measured load, but never more than
     # the weight: the landing impact's several-kN peak does not open the clip).
     sole_torque_load: str = "weight"
+    # With ankle_within_sole: keep the support toe loaded. While the support
+    # foot is not pivoting on its toe and its toe spheres carry less than this
+    # force [N] (gait_report's contact evidence, one update old), the
+    # heel-side (dorsiflexion) clip is raised toward zero by
+    # sole_toe_keep_gain x (this force - the toe force) x the sole's length;
+    # 0 = off. Reason: after each exchange the heel-side torque sits at the
+    # clip while the centre of pressure is at the heel line, and the foot
+    # rocks onto its heel (support_heel_only, off the paper's table, whose
+    # support foot is either flat or on its toe); this takes back only the
+    # part of the torque that the toe's unloading shows to be too much.
+    sole_toe_keep_force_n: float = 0.0
+    # Gain of sole_toe_keep_force_n (1 = the whole quasi-static moment that
+    # would restore the toe force in one update), in (0, 1].
+    sole_toe_keep_gain: float = 0.5
     # Switch (augmented mode only): the controller accepts a leg exchange of
     # the gait-state system (new support side, t1) only when the new support
     # foot is at least exchange_min_advance_m ahead of the old one, i.e. a
@@ -533,6 +558,7 @@ class VlsController(ProjectLeafSystem):
         self._waist_body = plant.GetBodyByName(waist_body_name, humanoid.model_instance)
         # Sole geometry (ankle axis to heel / toe lines) and the robot's weight.
         self._heel_distance = float(-humanoid.p_FootHeel[0])
+        self._sole_length = float(humanoid.p_FootToe[0] - humanoid.p_FootHeel[0])
         self._toe_distance = float(humanoid.p_FootToe[0])
         self._weight = float(plant.CalcTotalMass(
             plant.CreateDefaultContext(), [humanoid.model_instance])) * float(
@@ -801,6 +827,12 @@ class VlsController(ProjectLeafSystem):
                 if c.sole_torque_load == "lesser":
                     load = min(load, self._weight)
                 low, high = low * load / self._weight, high * load / self._weight
+            if c.sole_toe_keep_force_n > 0.0 and not toe_pivot:
+                evidence = report.evidence.get(support) if report.evidence else None
+                toe_force = evidence.toe_normal_force if evidence is not None else 0.0
+                deficit = c.sole_toe_keep_force_n - toe_force
+                if deficit > 0.0:
+                    low = min(0.0, low + c.sole_toe_keep_gain * deficit * self._sole_length)
             u[row] = float(clip_scalar(u[row], low, high))
 
         if "support_push_off" in active and (
@@ -929,7 +961,11 @@ class VlsController(ProjectLeafSystem):
             p_hip + dt * v_hip,
             self.swing_foot_target(elapsed + dt, start_x, pelvis_x + dt * pelvis_speed,
                                    pelvis_speed, p_hip + dt * v_hip), pitch + dt * pitch_rate)
-        return np.array([now[0], now[1], (later[0] - now[0]) / dt, (later[1] - now[1]) / dt])
+        rates = [(later[0] - now[0]) / dt, (later[1] - now[1]) / dt]
+        limit = self._config.swing_foot_max_joint_rate_rad_s
+        if limit > 0.0:
+            rates = [float(clip_scalar(rate, -limit, limit)) for rate in rates]
+        return np.array([now[0], now[1], rates[0], rates[1]])
 
     def _swing_leg_mask(self, chain, swing: str) -> np.ndarray:
         """Boolean mask of chain.coordinate_names: the swing leg's joints ("{swing}_...")."""

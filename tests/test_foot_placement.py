@@ -176,6 +176,11 @@ def test_pivot_initial_velocity_is_a_rigid_turn_about_the_support_ankle():
     (lambda s: setattr(s.controller, "swing_foot_duration_s", 0.0),
      "controller.swing_foot_duration_s"),
     (lambda s: setattr(s.controller, "sole_torque_load", "guess"), "controller.sole_torque_load"),
+    (lambda s: setattr(s.controller, "sole_toe_keep_force_n", -5.0),
+     "controller.sole_toe_keep_force_n"),
+    (lambda s: setattr(s.controller, "sole_toe_keep_gain", 0.0), "controller.sole_toe_keep_gain"),
+    (lambda s: setattr(s.controller, "swing_foot_max_joint_rate_rad_s", -1.0),
+     "controller.swing_foot_max_joint_rate_rad_s"),
 ])
 def test_bad_foot_placement_values_name_the_key(change, key):
     scenario = load_scenario("high_gain")
@@ -232,6 +237,61 @@ def test_ankle_within_sole_limits(free_model, load_rule, support_load, heel_frac
     high = load * toe * 0.8
     assert abs(u[False]) > max(-low, high)  # the demand is beyond the sole's reach
     assert u[True] == pytest.approx(np.clip(u[False], low, high), abs=1e-9)
+
+
+@pytest.mark.parametrize("toe_force,toe_pivot", [
+    (0.0, False), (60.0, False), (150.0, False), (400.0, False), (0.0, True)])
+def test_sole_toe_keep_raises_the_heel_side_clip(free_model, toe_force, toe_pivot):
+    """sole_toe_keep_force_n: the heel-side clip rises by gain x (F_keep - F_toe) x sole length
+    toward 0 while the flat support toe carries less than F_keep; not on the toe pivot."""
+    plant, humanoid, _ = free_model
+    context = _flat_posture(plant, humanoid)
+    weight = _total_weight(plant, humanoid)
+    heel, toe = -humanoid.p_FootHeel[0], humanoid.p_FootToe[0]
+    keep, gain = 150.0, 0.5
+    common = dict(mode="augmented", kp=[20.0, 5000.0, 0.0], desired_head_rule="fixed",
+                  desired_head_lead_m=0.5, ankle_within_sole=True, sole_torque_fraction=0.8,
+                  hip_feedforward_amplitude_nm=0.0, waist_feedforward_amplitude_nm=0.0)
+    row = plant.GetJointActuatorByName("right_ankle").input_start()
+    u = {}
+    for force in (0.0, keep):
+        config = VlsControllerConfig(sole_toe_keep_force_n=force, sole_toe_keep_gain=gain, **common)
+        controller, c = _evaluate(free_model, config, context, 0.0, swing_load=0.0)
+        report = controller.GetInputPort("gait_report").Eval(c)
+        report = dataclasses.replace(report, toe_pivot=toe_pivot, evidence={
+            "left": FootEvidence(), "right": FootEvidence(
+                heel_contact=True, toe_contact=toe_force > 0, normal_force=500.0 + toe_force,
+                heel_normal_force=500.0, toe_normal_force=toe_force)})
+        controller.GetInputPort("gait_report").FixValue(c, AbstractValue.Make(report))
+        controller.ExecuteInitializationEvents(c)
+        u[force] = controller.GetOutputPort("actuation").Eval(c)[row]
+    low = -weight * heel * 0.8
+    if toe_pivot:
+        # On the toe the clip's heel side is not reached; the keeping rule is off.
+        assert u[keep] == u[0.0]
+        return
+    assert u[0.0] == pytest.approx(low, abs=1e-9)  # a heel-side demand beyond the clip
+    expected = min(0.0, low + gain * max(keep - toe_force, 0.0) * (heel + toe))
+    assert u[keep] == pytest.approx(expected, abs=1e-9)
+
+
+@pytest.mark.parametrize("limit", [0.0, 2.0, 6.0])
+def test_swing_foot_rates_are_clipped(free_model, limit):
+    """swing_foot_max_joint_rate_rad_s clips the path's hip and knee rates, not its angles."""
+    plant, humanoid, _ = free_model
+    context = _stance(plant, humanoid)
+    common = dict(mode="augmented", swing_foot_trajectory=True, trunk_upright=True,
+                  swing_knee_pd=True, swing_foot_duration_s=0.4, swing_foot_landing_ahead_m=0.25)
+    targets = {}
+    for rate_limit in (0.0, limit):
+        config = VlsControllerConfig(swing_foot_max_joint_rate_rad_s=rate_limit, **common)
+        controller, _ = _evaluate(free_model, config, context, 0.1)
+        targets[rate_limit] = controller.swing_foot_joint_targets("left", 0.1)
+    free, clipped = targets[0.0], targets[limit]
+    assert np.abs(free[2:]).max() > 2.0  # the free path moves faster than the smaller limits
+    np.testing.assert_array_equal(clipped[:2], free[:2])
+    expected = free[2:] if limit == 0.0 else np.clip(free[2:], -limit, limit)
+    np.testing.assert_allclose(clipped[2:], expected, atol=1e-12)
 
 
 def test_support_ankle_gravity_switch(free_model):

@@ -267,7 +267,8 @@ def test_classify_makes_ordinary_frozen_instances():
         with pytest.raises(dataclasses.FrozenInstanceError):
             instance.time = 2.0
     assert made[0] == FootEvidence(heel_contact=True, toe_contact=False, normal_force=300.0,
-                                   tangential_force=4.0, slip_speed=0.002)
+                                   tangential_force=4.0, slip_speed=0.002,
+                                   heel_normal_force=300.0, toe_normal_force=0.0)
     memory = GaitMemory(support_side="left", t1=0.5, exchange_count=2)
     assert run(foot("flat"), NO_CONTACT, memory=memory)[1] == memory
 

@@ -33,7 +33,9 @@ HEEL_SUPPORT = {"right_knee": 0.5, "right_hip": -0.25, "right_ankle": 0.0, **ELB
 def _probe(scenes):
     def probe(plant_context):
         return dict(bottoms={s: scenes.sphere_bottoms(plant_context, s) for s in SIDES},
-                    velocities={s: scenes.contact_point_velocity(plant_context, s) for s in SIDES})
+                    velocities={s: scenes.contact_point_velocity(plant_context, s) for s in SIDES},
+                    p_WCm=scenes.plant.CalcCenterOfMassPositionInWorld(
+                        plant_context, [scenes.humanoid.model_instance]))
     return probe
 
 
@@ -235,6 +237,27 @@ def test_single_flat_support_is_i(runs):
     assert_columns_match_table(last["reports"]["gait"])
 
 
+@pytest.mark.parametrize("scene", ["standing", "single_support"])
+def test_heel_and_toe_forces_put_the_centre_of_pressure_under_the_centre_of_mass(runs, scene):
+    """The evidence's heel and toe normal forces add up to the foot's, and at rest the centre of
+    pressure they give (each at its spheres' mean x) is under the centre of mass (statics)."""
+    _, samples = runs[scene]
+    last = samples[-1]
+    report, probe = last["reports"]["gait"], last["probe"]
+    moment, total = 0.0, 0.0
+    for side in SIDES:
+        evidence = report.evidence[side]
+        assert evidence.heel_normal_force + evidence.toe_normal_force == pytest.approx(
+            evidence.normal_force, abs=1e-9)
+        bottoms = probe["bottoms"][side]  # heel spheres first, then toe spheres
+        moment += (evidence.heel_normal_force * bottoms[:2, 0].mean()
+                   + evidence.toe_normal_force * bottoms[2:, 0].mean())
+        total += evidence.normal_force
+    assert report.evidence["right"].heel_normal_force > 20.0
+    assert report.evidence["right"].toe_normal_force > 20.0
+    assert moment / total == pytest.approx(probe["p_WCm"][0], abs=3e-3)
+
+
 # --- support heel raised ------------------------------------------------------------------------------
 
 def test_toe_pivot_support_is_ii(runs):
@@ -244,6 +267,8 @@ def test_toe_pivot_support_is_ii(runs):
     for s in window:
         report, bottoms = s["reports"]["gait"], s["probe"]["bottoms"]["right"]
         assert report.toe_pivot and report.variables[0] == "q1..q18"
+        support = report.evidence["right"]
+        assert support.heel_normal_force == 0.0 and support.toe_normal_force == support.normal_force
         # independent kinematics: heel spheres well above the floor, toe spheres on it
         assert bottoms[:2, 2].min() > 0.03
         assert abs(bottoms[2:, 2]).max() < 2e-3
