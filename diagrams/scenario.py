@@ -272,6 +272,7 @@ def validate_scenario(scenario: Scenario) -> Scenario:
              "must be <= 1 (negative: sole_torque_fraction)")
     _require(c.sole_toe_keep_force_n >= 0, "controller.sole_toe_keep_force_n", "must be >= 0")
     _require(0 < c.sole_toe_keep_gain <= 1, "controller.sole_toe_keep_gain", "must be in (0, 1]")
+    _require(c.sole_heel_clip_ramp_s >= 0, "controller.sole_heel_clip_ramp_s", "must be >= 0")
     _require(c.swing_foot_max_joint_rate_rad_s >= 0, "controller.swing_foot_max_joint_rate_rad_s",
              "must be >= 0 (0: no limit)")
     _require(c.push_off_torque_nm >= 0, "controller.push_off_torque_nm", "must be >= 0")

@@ -434,6 +434,14 @@ class VlsControllerConfig:
     # Gain of sole_toe_keep_force_n (1 = the whole quasi-static moment that
     # would restore the toe force in one update), in (0, 1].
     sole_toe_keep_gain: float = 0.5
+    # With ankle_within_sole: the heel-side clip grows linearly from 0 to its
+    # full value over this time after t1 [s]; 0 = off. Reason: at the
+    # exchange the support-rooted law moves the chain's root to the landing
+    # foot, whose ankle torque steps from the swing ankle's (about 0) to the
+    # heel-side clip (-30 N m) within one 3 ms update, while the landing foot
+    # has just turned flat; the step unloads its toe (measured: 250 N to 0
+    # within two updates) and it rocks onto its heel.
+    sole_heel_clip_ramp_s: float = 0.0
     # Switch (augmented mode only): the controller accepts a leg exchange of
     # the gait-state system (new support side, t1) only when the new support
     # foot is at least exchange_min_advance_m ahead of the old one, i.e. a
@@ -827,6 +835,8 @@ class VlsController(ProjectLeafSystem):
                 if c.sole_torque_load == "lesser":
                     load = min(load, self._weight)
                 low, high = low * load / self._weight, high * load / self._weight
+            if c.sole_heel_clip_ramp_s > 0.0 and t - t1 < c.sole_heel_clip_ramp_s:
+                low *= max(t - t1, 0.0) / c.sole_heel_clip_ramp_s
             if c.sole_toe_keep_force_n > 0.0 and not toe_pivot:
                 evidence = report.evidence.get(support) if report.evidence else None
                 toe_force = evidence.toe_normal_force if evidence is not None else 0.0

@@ -179,6 +179,8 @@ def test_pivot_initial_velocity_is_a_rigid_turn_about_the_support_ankle():
     (lambda s: setattr(s.controller, "sole_toe_keep_force_n", -5.0),
      "controller.sole_toe_keep_force_n"),
     (lambda s: setattr(s.controller, "sole_toe_keep_gain", 0.0), "controller.sole_toe_keep_gain"),
+    (lambda s: setattr(s.controller, "sole_heel_clip_ramp_s", -0.1),
+     "controller.sole_heel_clip_ramp_s"),
     (lambda s: setattr(s.controller, "swing_foot_max_joint_rate_rad_s", -1.0),
      "controller.swing_foot_max_joint_rate_rad_s"),
 ])
@@ -273,6 +275,26 @@ def test_sole_toe_keep_raises_the_heel_side_clip(free_model, toe_force, toe_pivo
     assert u[0.0] == pytest.approx(low, abs=1e-9)  # a heel-side demand beyond the clip
     expected = min(0.0, low + gain * max(keep - toe_force, 0.0) * (heel + toe))
     assert u[keep] == pytest.approx(expected, abs=1e-9)
+
+
+@pytest.mark.parametrize("elapsed,share", [(0.0, 0.0), (0.02, 0.25), (0.06, 0.75), (0.08, 1.0),
+                                           (0.3, 1.0)])
+def test_sole_heel_clip_ramp(free_model, elapsed, share):
+    """sole_heel_clip_ramp_s: the heel-side clip grows linearly from 0 over the ramp after t1."""
+    plant, humanoid, _ = free_model
+    context = _flat_posture(plant, humanoid)
+    weight = _total_weight(plant, humanoid)
+    heel = -humanoid.p_FootHeel[0]
+    config = VlsControllerConfig(
+        mode="augmented", kp=[20.0, 5000.0, 0.0], desired_head_rule="fixed",
+        desired_head_lead_m=0.5, ankle_within_sole=True, sole_torque_fraction=0.8,
+        sole_heel_clip_ramp_s=0.08, hip_feedforward_amplitude_nm=0.0,
+        waist_feedforward_amplitude_nm=0.0)
+    t1 = 1.0
+    controller, c = _evaluate(free_model, config, context, t1 + elapsed, t1=t1)
+    row = plant.GetJointActuatorByName("right_ankle").input_start()
+    u = controller.GetOutputPort("actuation").Eval(c)[row]
+    assert u == pytest.approx(-share * weight * heel * 0.8, abs=1e-9)
 
 
 @pytest.mark.parametrize("limit", [0.0, 2.0, 6.0])
