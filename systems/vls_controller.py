@@ -829,8 +829,8 @@ class VlsController(ProjectLeafSystem):
         if "ankle_within_sole" in active:
             row = self._rows[support, "ankle"]
             low, high = self._ankle_limits
+            evidence = report.evidence.get(support) if report.evidence else None
             if c.sole_torque_load in ("measured", "lesser"):
-                evidence = report.evidence.get(support) if report.evidence else None
                 load = max(evidence.normal_force, 0.0) if evidence is not None else 0.0
                 if c.sole_torque_load == "lesser":
                     load = min(load, self._weight)
@@ -838,7 +838,6 @@ class VlsController(ProjectLeafSystem):
             if c.sole_heel_clip_ramp_s > 0.0 and t - t1 < c.sole_heel_clip_ramp_s:
                 low *= max(t - t1, 0.0) / c.sole_heel_clip_ramp_s
             if c.sole_toe_keep_force_n > 0.0 and not toe_pivot:
-                evidence = report.evidence.get(support) if report.evidence else None
                 toe_force = evidence.toe_normal_force if evidence is not None else 0.0
                 deficit = c.sole_toe_keep_force_n - toe_force
                 if deficit > 0.0:
