@@ -43,7 +43,7 @@ import numpy as np
 __all__ = [
     "KeyError_", "SweepError", "ResolvedKey", "SweepSpec", "resolve_key", "parse_value",
     "apply_override", "scenario_for_run", "run_task", "OUTCOME_COLUMNS", "DRM_COLUMNS",
-    "row_from_walk", "error_row",
+    "row_from_walk", "error_row", "step_length_alternation",
 ]
 
 # Table columns after run_id, overrides and the swept keys (see vls-sweep's
@@ -51,7 +51,8 @@ __all__ = [
 OUTCOME_COLUMNS = (
     "fell", "fell_at_s", "fall_reason", "survival_s", "steps", "mean_step_length_m",
     "mean_speed_kmh", "cycle_fraction", "cycle_subsequence_fraction", "neck_limit_cycle_rms_m",
-    "mean_waist_height_m", "mean_knee_flexion_rad", "wall_s", "error")
+    "mean_waist_height_m", "mean_knee_flexion_rad", "step_length_alternation_m", "wall_s",
+    "error")
 # Added when the runs have the DRM monitor on.
 DRM_COLUMNS = ("drmsi_mean", "rmsi_mean", "rmsi_mean_step_range")
 
@@ -319,6 +320,20 @@ def _after_transient(arrays: dict) -> np.ndarray:
     return keep
 
 
+def step_length_alternation(step_lengths_m) -> float | None:
+    """Mean |l[i+1] - l[i]| of successive step lengths after the transient [m] (a limp).
+
+    0 for a walker whose steps are all alike; a limp that alternates long and
+    short steps l1, l2, l1, ... gives |l1 - l2|. The first TRANSIENT_STEPS
+    steps are left out (all are kept when the walk has fewer); None with fewer
+    than two steps.
+    """
+    lengths = np.asarray(step_lengths_m, dtype=float)
+    if len(lengths) > TRANSIENT_STEPS + 1:
+        lengths = lengths[TRANSIENT_STEPS:]
+    return float(np.mean(np.abs(np.diff(lengths)))) if len(lengths) >= 2 else None
+
+
 def support_knee_angle(arrays: dict) -> np.ndarray:
     """The support knee's angle along the walk [rad] (0 straight, > 0 bent)."""
     names = [str(n) for n in arrays["state_names"]]
@@ -368,6 +383,7 @@ def row_from_walk(arrays: dict, summary: dict, *, drm: bool) -> dict:
         "neck_limit_cycle_rms_m": limit_cycle.get("position_rms_m"),
         "mean_waist_height_m": _mean_or_none(np.asarray(arrays["waist_W"])[keep, 2]),
         "mean_knee_flexion_rad": _mean_or_none(support_knee_angle(arrays)[keep]),
+        "step_length_alternation_m": step_length_alternation(summary.get("step_lengths_m", [])),
         "wall_s": summary.get("wall_s"),
         "error": summary.get("failure") or "",
     }

@@ -318,3 +318,15 @@ def test_resume_refuses_another_spec(grid_sweep, capsys):
     assert main([*GRID_ARGS, "--out", str(out), "--resume"]) == 0
     assert read_rows(out) == rows_before
     assert len((out / JOURNAL_FILE).read_text().splitlines()) == 4
+
+
+def test_step_length_alternation_measures_a_limp_after_the_transient():
+    from diagrams.sweep import TRANSIENT_STEPS, step_length_alternation
+
+    transient = [0.1, 0.9, 0.2, 0.8, 0.3][:TRANSIENT_STEPS]
+    # Alike steps: 0; a long-short limp 0.6 / 0.2: 0.4; the transient left out.
+    assert step_length_alternation(transient + [0.4] * 8) == pytest.approx(0.0)
+    assert step_length_alternation(transient + [0.6, 0.2] * 4) == pytest.approx(0.4)
+    # A short walk keeps all its steps; one step has no alternation.
+    assert step_length_alternation([0.3, 0.5, 0.3]) == pytest.approx(0.2)
+    assert step_length_alternation([0.4]) is None
