@@ -34,7 +34,8 @@ def test_the_variants_are_layers_of_high_gain():
         "default": "high_gain", "middle_gain": "high_gain", "low_gain": "high_gain",
         "lagged_contact": "high_gain", "paper_contact": "lagged_contact",
         "cycle_candidate": "high_gain", "short_steps": "high_gain",
-        "camera_60hz": "default", "bent_knee_spring": "high_gain", "high_gain": None,
+        "camera_60hz": "default", "bent_knee_spring": "high_gain",
+        "bent_knee_paced": "bent_knee_spring", "high_gain": None,
         "paper_exact": None}
 
 
