@@ -7,7 +7,7 @@ typed :class:`diagrams.scenario.Scenario`.
 
 Data flow::
 
-    plant.body_poses ──> pose_sensor ──X_HR──────────────┐
+    plant.state ───────> pose_sensor ──X_HR──────────────┐
     plant.contact_results, plant.state ──> gait_state ──gait_report──> vls_controller ──actuation──> plant
     plant.state ─────────────────────────────────────────┘
 
@@ -360,13 +360,13 @@ def build_walking_diagram(scenario: Scenario, *, meshcat=None):
     sensor_config = scenario.pose_sensor
     head_body = plant.GetBodyByName("head", humanoid.model_instance)
     pose_sensor = builder.AddNamedSystem("pose_sensor", HeadPoseSensor(
-        head_body_index=head_body.index(), target_body_index=target_body.index(),
+        plant=plant, head_body_index=head_body.index(), target_body_index=target_body.index(),
         X_BH=RigidTransform(ctrl.camera_offset_m),
         sample_period_s=sensor_config.sample_period_s, latency_s=sensor_config.latency_s,
         position_noise_std_m=sensor_config.position_noise_std_m,
         angle_noise_std_rad=sensor_config.angle_noise_std_rad,
         drop_probability=sensor_config.drop_probability, seed=sensor_config.seed))
-    builder.Connect(plant.get_body_poses_output_port(), pose_sensor.GetInputPort("body_poses"))
+    builder.Connect(plant.get_state_output_port(), pose_sensor.GetInputPort("state"))
 
     # Gait state (Table 2): support side, t1, toe pivot.
     gait = scenario.gait

@@ -21,8 +21,10 @@ simulator is stepped.
 import numpy as np
 
 from pydrake.common.eigen_geometry import AngleAxis
-from pydrake.common.value import AbstractValue
+from pydrake.common.value import AbstractValue, Value
 from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.tree import BodyIndex
+from pydrake.systems.framework import ValueProducer
 
 from systems.leaf_system import ProjectLeafSystem
 
@@ -54,8 +56,13 @@ class HeadPoseSensor(ProjectLeafSystem):
     """Measures the target's pose in the head camera frame, X_HR (paper H_T_R).
 
     Input ports:
-      - ``body_poses``: the plant's body poses (abstract vector of
-        RigidTransform, world frame) from ``plant.get_body_poses_output_port()``.
+      - ``state``: the plant's state [q; v] (``plant.get_state_output_port()``),
+        size ``plant.num_multibody_states()``. The head and target poses are
+        the plant's forward kinematics of it, evaluated in a plant context
+        held in a cache entry of the sensor's own Context (as Drake's
+        InverseDynamics keeps its plant context), filled once per new state:
+        two body poses, not the plant's whole ``body_poses`` list (whose
+        conversion to Python costs more than the kinematics).
 
     Output ports:
       - ``X_HR``: abstract RigidTransform, the pose of the target frame R in
@@ -70,7 +77,7 @@ class HeadPoseSensor(ProjectLeafSystem):
     """
 
 
-    def __init__(self, *, head_body_index, target_body_index, X_BH=None,
+    def __init__(self, *, plant, head_body_index, target_body_index, X_BH=None,
                  sample_period_s=0.0, latency_s=0.0, position_noise_std_m=0.0,
                  angle_noise_std_rad=0.0, drop_probability=0.0, seed=0):
         super().__init__()
@@ -83,8 +90,9 @@ class HeadPoseSensor(ProjectLeafSystem):
             raise ValueError("noise or dropped frames need sample_period_s > 0")
         if not 0 <= drop_probability < 1:
             raise ValueError("drop_probability must be in [0, 1)")
-        self._head_index = int(head_body_index)
-        self._target_index = int(target_body_index)
+        self._plant = plant
+        self._head_body = plant.get_body(BodyIndex(int(head_body_index)))
+        self._target_body = plant.get_body(BodyIndex(int(target_body_index)))
         self._X_BH = RigidTransform() if X_BH is None else RigidTransform(X_BH)
         self._period = float(sample_period_s)
         self._position_std = float(position_noise_std_m)
@@ -92,8 +100,20 @@ class HeadPoseSensor(ProjectLeafSystem):
         self._drop_probability = float(drop_probability)
         self._seed = int(seed)
 
-        self._body_poses_input = self.DeclareAbstractInputPort(
-            name="body_poses", model_value=AbstractValue.Make([RigidTransform()]))
+        self._state_input = self.DeclareVectorInputPort(
+            name="state", size=plant.num_multibody_states())
+        # The plant context of the sensor's kinematics: a cache entry, valid
+        # while the state input is unchanged.
+        plant_context_model = Value(plant.CreateDefaultContext())
+        state_input = self._state_input
+
+        def set_plant_context(context, value):
+            plant.SetPositionsAndVelocities(value.get_mutable_value(), state_input.Eval(context))
+
+        self._plant_context_cache = self.DeclareCacheEntry(
+            description="plant_context",
+            value_producer=ValueProducer(allocate=plant_context_model.Clone, calc=set_plant_context),
+            prerequisites_of_calc={self.input_port_ticket(self._state_input.get_index())})
 
         if self._period == 0.0:
             self._buffer_length = 0
@@ -122,9 +142,9 @@ class HeadPoseSensor(ProjectLeafSystem):
         return self._buffer_length
 
     def _true_X_HR(self, context) -> RigidTransform:
-        poses = self._body_poses_input.EvalAbstract(context).get_value()  # = Eval, less wrapping
-        X_WB = poses[self._head_index]
-        X_WR = poses[self._target_index]
+        plant_context = self._plant_context_cache.Eval(context)
+        X_WB = self._plant.EvalBodyPoseInWorld(plant_context, self._head_body)
+        X_WR = self._plant.EvalBodyPoseInWorld(plant_context, self._target_body)
         X_WH = X_WB.multiply(self._X_BH)
         return X_WH.inverse().multiply(X_WR)
 

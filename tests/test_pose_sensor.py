@@ -34,8 +34,9 @@ def _build(sensor_kwargs, *, speed=0.0, gravity=False):
         plant.mutable_gravity_field().set_gravity_vector([0, 0, 0])
     plant.Finalize()
     sensor = builder.AddSystem(HeadPoseSensor(
-        head_body_index=head.index(), target_body_index=target.index(), **sensor_kwargs))
-    builder.Connect(plant.get_body_poses_output_port(), sensor.get_input_port(0))
+        plant=plant, head_body_index=head.index(), target_body_index=target.index(),
+        **sensor_kwargs))
+    builder.Connect(plant.get_state_output_port(), sensor.get_input_port(0))
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
     plant_context = plant.GetMyContextFromRoot(context)
@@ -45,9 +46,26 @@ def _build(sensor_kwargs, *, speed=0.0, gravity=False):
 
 
 def test_ports_named():
-    sensor = HeadPoseSensor(head_body_index=1, target_body_index=2)
-    assert sensor.get_input_port(0).get_name() == "body_poses"
+    _, plant, _, head, target, _, _ = _build({})
+    sensor = HeadPoseSensor(plant=plant, head_body_index=head.index(),
+                            target_body_index=target.index())
+    assert sensor.get_input_port(0).get_name() == "state"
+    assert sensor.get_input_port(0).size() == plant.num_multibody_states()
     assert sensor.get_output_port(0).get_name() == "X_HR"
+
+
+def test_pose_follows_the_state_input_alone():
+    """The sensor's own plant context follows its state input: a fixed state gives the
+    pose of that state, whatever the plant's context holds."""
+    _, plant, _, head, target, X_WR, _ = _build({})
+    sensor = HeadPoseSensor(plant=plant, head_body_index=head.index(),
+                            target_body_index=target.index())
+    context = sensor.CreateDefaultContext()
+    for x in (0.3, -1.25):
+        sensor.get_input_port(0).FixValue(context, [x, 0.0])
+        X_HR = sensor.get_output_port(0).Eval(context)
+        expected = RigidTransform([x, 0.0, 0.0]).inverse().multiply(X_WR)
+        np.testing.assert_allclose(X_HR.GetAsMatrix4(), expected.GetAsMatrix4(), atol=1e-12)
 
 
 def test_exact_pose_equals_plant_and_hand_computation():
@@ -134,13 +152,14 @@ def test_dropped_frames_hold_and_determinism():
 
 
 def test_bad_options_rejected():
+    _, plant, _, head, target, _, _ = _build({})
+    bodies = dict(plant=plant, head_body_index=head.index(), target_body_index=target.index())
     with pytest.raises(ValueError, match="latency"):
-        HeadPoseSensor(head_body_index=1, target_body_index=2, latency_s=0.01)
+        HeadPoseSensor(**bodies, latency_s=0.01)
     with pytest.raises(ValueError, match="whole number"):
-        HeadPoseSensor(head_body_index=1, target_body_index=2, sample_period_s=0.01,
-                       latency_s=0.015)
+        HeadPoseSensor(**bodies, sample_period_s=0.01, latency_s=0.015)
     with pytest.raises(ValueError, match="noise"):
-        HeadPoseSensor(head_body_index=1, target_body_index=2, position_noise_std_m=0.1)
+        HeadPoseSensor(**bodies, position_noise_std_m=0.1)
 
 
 
