@@ -46,7 +46,7 @@ from systems.drm_monitor import DrmMonitorConfig, monitor_params_from_config
 from systems.gait_state import DEFAULT_FALLEN_HEAD_HEIGHT_M
 from systems.joint_pd import JOINT_PD_GROUPS, JointPdDriverConfig
 from systems.vls_controller import (
-    CONTROLLER_MODES, DESIRED_HEAD_RULES, HIP_FEEDFORWARD_DIRECTIONS, SOLE_TORQUE_LOADS,
+    ASSUMED_GROUNDS, CONTROLLER_MODES, DESIRED_HEAD_RULES, HIP_FEEDFORWARD_DIRECTIONS, SOLE_TORQUE_LOADS,
     SWING_FOOT_VERTICAL_PROFILES, SWING_KNEE_EXTEND_REFERENCES, VlsControllerConfig)
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
@@ -458,6 +458,8 @@ def _validate_controller(s: Scenario) -> None:
     _require(c.feedforward_period_s > 0, "controller.feedforward_period_s", "must be > 0")
     _require(c.desired_head_rule in DESIRED_HEAD_RULES, "controller.desired_head_rule",
              f"unknown value '{c.desired_head_rule}', expected one of {DESIRED_HEAD_RULES}")
+    _require(c.assumed_ground in ASSUMED_GROUNDS, "controller.assumed_ground",
+             f"unknown value '{c.assumed_ground}', expected one of {ASSUMED_GROUNDS}")
     _require(c.hip_feedforward_positive in HIP_FEEDFORWARD_DIRECTIONS,
              "controller.hip_feedforward_positive",
              f"unknown value '{c.hip_feedforward_positive}', expected one of {HIP_FEEDFORWARD_DIRECTIONS}")

@@ -341,12 +341,13 @@ def drm_statistics(arrays: dict, keep: np.ndarray) -> dict:
             "rmsi_mean_step_range": float(np.mean(ranges)) if ranges else None}
 
 
-def row_from_walk(arrays: dict, summary: dict, *, drm: bool) -> dict:
+def row_from_walk(arrays: dict, summary: dict, *, drm: bool, ground_slope_rad: float = 0.0) -> dict:
     """The outcome columns of one walk (:data:`OUTCOME_COLUMNS`, and DRM's when ``drm``).
 
     ``summary`` is vls-walk's summary dict and ``arrays`` its logged series
     (diagrams/simulate.py). ``mean_waist_height_m`` is the waist (pelvis
-    frame) origin's height and ``mean_knee_flexion_rad`` the support knee's
+    frame) origin's height above the ground under it (the scenario's
+    ``ground_slope_rad``) and ``mean_knee_flexion_rad`` the support knee's
     angle (0 straight, > 0 bent); these and the DRM means are averaged over
     the samples after the transient (the first 5 leg exchanges; the whole
     walk when it has fewer). ``survival_s`` is the time of the fall, or the
@@ -366,7 +367,8 @@ def row_from_walk(arrays: dict, summary: dict, *, drm: bool) -> dict:
         "cycle_fraction": summary["cycle_fraction"],
         "cycle_subsequence_fraction": summary["cycle_subsequence_fraction"],
         "neck_limit_cycle_rms_m": limit_cycle.get("position_rms_m"),
-        "mean_waist_height_m": _mean_or_none(np.asarray(arrays["waist_W"])[keep, 2]),
+        "mean_waist_height_m": _mean_or_none(_height_above_ground(
+            np.asarray(arrays["waist_W"])[keep], ground_slope_rad)),
         "mean_knee_flexion_rad": _mean_or_none(support_knee_angle(arrays)[keep]),
         "wall_s": summary.get("wall_s"),
         "error": summary.get("failure") or "",
@@ -375,6 +377,13 @@ def row_from_walk(arrays: dict, summary: dict, *, drm: bool) -> dict:
         row.update(drm_statistics(arrays, keep) if "drm_vector" in arrays
                    else {name: None for name in DRM_COLUMNS})
     return row
+
+
+def _height_above_ground(p_W: np.ndarray, ground_slope_rad: float) -> np.ndarray:
+    """Heights [m] of world points (rows x, y, z) above the (sloped) ground under them."""
+    if ground_slope_rad == 0.0:
+        return p_W[:, 2]
+    return p_W[:, 2] - p_W[:, 0] * math.tan(ground_slope_rad)
 
 
 def error_row(error: str, *, drm: bool) -> dict:
@@ -419,7 +428,8 @@ def run_task(task: dict) -> dict:
     scenario = load_scenario_from_string(task["scenario_yaml"])
     result = simulate_walk(scenario, task["duration_s"])
     row = row_from_walk(walk_arrays_with_drm(result), result.summary,
-                        drm=bool(scenario.drm_monitor.enabled))
+                        drm=bool(scenario.drm_monitor.enabled),
+                        ground_slope_rad=scenario.ground_slope_rad)
     if result.stopped and not row["error"]:
         row["error"] = f"stopped ({result.stopped})"
     row["wall_s"] = time.perf_counter() - wall0

@@ -393,7 +393,7 @@ def build_walking_diagram(scenario: Scenario, *, meshcat=None):
     gait_report_model = gait_state.GetOutputPort("gait_report").Allocate().get_value()
     controller = builder.AddNamedSystem("vls_controller", make_vls_controller(
         plant=plant, humanoid=humanoid, config=ctrl, X_WR=X_WR,
-        gait_report_model=gait_report_model))
+        gait_report_model=gait_report_model, ground_slope_rad=scenario.ground_slope_rad))
     # Pose estimator (scenario.pose_estimator.enabled): sensor -> estimator -> controller.
     X_HR_port = pose_sensor.GetOutputPort("X_HR")
     if scenario.pose_estimator.enabled:

@@ -581,7 +581,8 @@ class SwingLegPlanner:
     moves over ``duration_s`` from where the foot was at t1 to a landing
     point ``landing_ahead_m`` ahead of the pelvis (+ Raibert's
     ``speed_gain_s`` (v_pelvis - reference)), blended by (1 - cos(pi s)) / 2,
-    ``clearance_m`` above the standing ankle height. The desired rates are
+    ``clearance_m`` above the standing ankle height (heights above the ground
+    the law assumes: ``controller.assumed_ground``). The desired rates are
     the 1 ms finite difference of the inverse kinematics along the path with
     the pelvis moving at its current velocity (so the PD's damping does not
     brake the swing). Reason: with the head target far enough ahead to carry
@@ -594,10 +595,13 @@ class SwingLegPlanner:
     name = "swing_leg_planner"
 
     def __init__(self, config: SwingLegPlannerConfig, layout: HumanoidLayout, *,
-                 unload_fraction: float):
+                 unload_fraction: float, ground_tan: float = 0.0):
         self.config = config
         self._layout = layout
         self._unload_fraction = unload_fraction
+        # tan of the slope of the ground the controller assumes (the law's
+        # assumed_ground): the path's heights are above the ground under it.
+        self._ground_tan = ground_tan
 
     def swing_foot_target(self, elapsed: float, start_x: float, pelvis_x: float,
                           pelvis_speed: float) -> np.ndarray:
@@ -613,14 +617,21 @@ class SwingLegPlanner:
             pelvis_speed - c.reference_speed_mps)
         phase = (elapsed - c.lift_delay_s) / c.duration_s
         if phase >= 1.0:
-            return landing_x, ankle_height - c.press_m
+            return landing_x, self._above_ground(landing_x, ankle_height - c.press_m)
         phase = max(phase, 0.0)
         blend = 0.5 * (1.0 - math.cos(math.pi * phase))
         if c.vertical_profile == "sin2":
             z = c.clearance_m * math.sin(math.pi * phase) ** 2 - c.press_m * blend
         else:
             z = c.clearance_m * math.sin(math.pi * phase)
-        return start_x + blend * (landing_x - start_x), ankle_height + z
+        x = start_x + blend * (landing_x - start_x)
+        return x, self._above_ground(x, ankle_height + z)
+
+    def _above_ground(self, x: float, height: float) -> float:
+        """World z of a point height [m] above the assumed ground at world x (height itself when flat)."""
+        if self._ground_tan == 0.0:
+            return height
+        return height + self._ground_tan * x
 
     def leg_inverse_kinematics(self, p_hip_xz, p_ankle_xz, pelvis_pitch: float) -> tuple[float, float]:
         """(hip, knee) angles [rad] that put the ankle at p_ankle_xz (2-link, sagittal).

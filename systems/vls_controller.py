@@ -32,7 +32,7 @@ from systems.controller_parts import (
     ControllerPartsConfig, GravityCompensation, HumanoidLayout, KneePd, PushOff, SoleClip,
     SupportKneeSpring, SwingAnkleLevel, SwingLegPlanner, TrunkUpright)
 from systems.vls_law import (
-    DESIRED_HEAD_RULES, HIP_FEEDFORWARD_DIRECTIONS, PAPER_PATTERN, Tick, VlsLaw, VlsLawConfig,
+    ASSUMED_GROUNDS, DESIRED_HEAD_RULES, HIP_FEEDFORWARD_DIRECTIONS, PAPER_PATTERN, Tick, VlsLaw, VlsLawConfig,
     clip_scalar, feedforward_torques, sagittal_pose_error)
 
 CONTROLLER_MODES = ("paper", "augmented")
@@ -93,9 +93,10 @@ class AugmentedVlsController(VlsLaw):
     """
 
     def __init__(self, *, plant, humanoid, law_config: VlsLawConfig,
-                 parts_config: ControllerPartsConfig, X_WR, gait_report_model):
+                 parts_config: ControllerPartsConfig, X_WR, gait_report_model,
+                 ground_slope_rad: float = 0.0):
         super().__init__(plant=plant, humanoid=humanoid, config=law_config, X_WR=X_WR,
-                         gait_report_model=gait_report_model)
+                         gait_report_model=gait_report_model, ground_slope_rad=ground_slope_rad)
         p = parts_config
         self._parts_config = p
         layout = HumanoidLayout(plant, humanoid)
@@ -121,7 +122,8 @@ class AugmentedVlsController(VlsLaw):
                                path_follows_unloaded_swing=p.swing_leg_planner.enabled)
                         if p.knee_pd.enabled else None)
         self.swing_leg_planner = (SwingLegPlanner(p.swing_leg_planner, layout,
-                                                  unload_fraction=p.knee_pd.unload_fraction)
+                                                  unload_fraction=p.knee_pd.unload_fraction,
+                                                  ground_tan=self._law.ground_tan)
                                   if p.swing_leg_planner.enabled else None)
         self._swing_start_x_state = self.DeclareDiscreteState(1)
         self._pd_state = None
@@ -193,8 +195,11 @@ class AugmentedVlsController(VlsLaw):
 
 
 def make_vls_controller(*, plant, humanoid, config: "VlsControllerConfig", X_WR,
-                        gait_report_model):
+                        gait_report_model, ground_slope_rad: float = 0.0):
     """The controller LeafSystem of a scenario's controller config.
+
+    ``ground_slope_rad``: the scenario's ground slope [rad], which the
+    controller assumes when ``config.assumed_ground`` is "scenario".
 
     ``mode: paper``: systems.vls_law.VlsLaw (eq. 30-33 and nothing else);
     ``mode: augmented``: AugmentedVlsController with the parts whose switch is on.
@@ -203,14 +208,15 @@ def make_vls_controller(*, plant, humanoid, config: "VlsControllerConfig", X_WR,
         raise ValueError(f"controller.mode '{config.mode}' not in {CONTROLLER_MODES}")
     if config.mode == "paper":
         return VlsLaw(plant=plant, humanoid=humanoid, config=config.law_config(), X_WR=X_WR,
-                      gait_report_model=gait_report_model)
+                      gait_report_model=gait_report_model, ground_slope_rad=ground_slope_rad)
     return AugmentedVlsController(
         plant=plant, humanoid=humanoid, law_config=config.law_config(),
-        parts_config=config.parts_config(), X_WR=X_WR, gait_report_model=gait_report_model)
+        parts_config=config.parts_config(), X_WR=X_WR, gait_report_model=gait_report_model,
+        ground_slope_rad=ground_slope_rad)
 
 
 __all__ = [
-    "VlsControllerConfig", "AugmentedVlsController", "make_vls_controller", "VlsLaw",
+    "VlsControllerConfig", "AugmentedVlsController", "make_vls_controller", "VlsLaw", "ASSUMED_GROUNDS",
     "VlsLawConfig", "sagittal_pose_error", "feedforward_torques", "clip_scalar",
     "PAPER_PATTERN", "HIP_FEEDFORWARD_DIRECTIONS", "SWING_KNEE_EXTEND_REFERENCES",
     "SOLE_TORQUE_LOADS", "SWING_FOOT_VERTICAL_PROFILES", "DESIRED_HEAD_RULES",

@@ -37,7 +37,7 @@ def law_torques(tick: "Tick", law: "LawConstants"):
     x_d = desired_head_x(law.config, tick.t, tick.head_x_reference, tick.t1)
     X_WH_measured = law.X_WR.multiply(tick.X_HR.inverse())
     X_WHd = RigidTransform(law.R_WHd, np.array(
-        [x_d, X_WH_measured.translation()[1], law.config.desired_head_height_m]))
+        [x_d, X_WH_measured.translation()[1], law.desired_head_z(x_d)]))
     X_HdR = X_WHd.inverse().multiply(law.X_WR)
     dpsi = sagittal_pose_error(tick.X_HR, X_HdR, law.X_WR.rotation())
     # Eq. 31: tau_h = J_h^T Kp dpsi on the support-rooted chain (tau_1 dropped).
@@ -56,6 +56,7 @@ def law_torques(tick: "Tick", law: "LawConstants"):
 
 PAPER_PATTERN = ("pitch", "x", "z")
 DESIRED_HEAD_RULES = ("fixed", "advancing", "ahead_of_support_foot", "advancing_from_support_foot")
+ASSUMED_GROUNDS = ("scenario", "flat")
 HIP_FEEDFORWARD_DIRECTIONS = ("flexion", "extension")
 # The rules that re-place Sigma_Hd ahead of the support foot at each exchange.
 _FOOT_RULES = ("ahead_of_support_foot", "advancing_from_support_foot")
@@ -98,8 +99,18 @@ class VlsLawConfig:
     # origin, re-placed at each exchange), "advancing_from_support_foot"
     # (placed so at each exchange, then advancing at desired_head_speed_mps).
     desired_head_rule: str = "advancing"
-    # World height of the desired head frame origin (the neck) [m].
+    # Height of the desired head frame origin (the neck) above the ground
+    # the controller assumes under it (assumed_ground) [m]; on the flat
+    # ground, its world height.
     desired_head_height_m: float = 1.40
+    # The ground the controller assumes (the paper's is flat; the scenario's
+    # ground_slope_rad may turn it): "scenario" (the controller knows the
+    # scenario's slope, as a walker with a terrain map would: Sigma_Hd stays
+    # desired_head_height_m above the sloped ground under it, and the
+    # swing-leg planner lands the foot on the sloped ground), or "flat"
+    # (heights are world heights whatever the ground: the head target at a
+    # fixed world height, the landing at z = 0). The same on flat ground.
+    assumed_ground: str = "scenario"
     # Desired head pitch in the world [rad] (0 = upright head).
     desired_head_pitch_rad: float = 0.0
     # Forward offset of Hd [m]: from the initial neck position ("fixed",
@@ -120,6 +131,9 @@ class VlsLawConfig:
         if self.desired_head_rule not in DESIRED_HEAD_RULES:
             raise ValueError(f"controller.desired_head_rule '{self.desired_head_rule}' "
                              f"not in {DESIRED_HEAD_RULES}")
+        if self.assumed_ground not in ASSUMED_GROUNDS:
+            raise ValueError(f"controller.assumed_ground '{self.assumed_ground}' "
+                             f"not in {ASSUMED_GROUNDS}")
 
 
 def sagittal_pose_error(X_HR: RigidTransform, X_HdR: RigidTransform,
@@ -166,9 +180,14 @@ def clip_scalar(value: float, low: float, high: float) -> float:
 class LawConstants:
     """What the law needs that does not change after construction (from the plant and config)."""
 
-    def __init__(self, plant, humanoid, config: VlsLawConfig, X_WR: RigidTransform):
+    def __init__(self, plant, humanoid, config: VlsLawConfig, X_WR: RigidTransform,
+                 ground_slope_rad: float = 0.0):
         config.validate()
         self.config = config
+        # tan of the slope of the ground the controller assumes (through the
+        # world origin, rising along +x): 0 on the flat or with "flat".
+        self.ground_tan = (math.tan(ground_slope_rad) if config.assumed_ground == "scenario"
+                           else 0.0)
         self.kp = np.asarray(config.kp, dtype=float)
         self.X_WR = RigidTransform(X_WR)
         self.R_WHd = RotationMatrix.MakeYRotation(config.desired_head_pitch_rad)
@@ -186,6 +205,13 @@ class LawConstants:
                 raise ValueError(f"humanoid has no actuated joint '{name}'")
         self.hip_rows = {side: rows[f"{side}_hip"] for side in ("left", "right")}
         self.waist_roll_row = rows["waist_roll"]
+
+
+    def desired_head_z(self, x_d: float) -> float:
+        """World height of Sigma_Hd at world x x_d [m]: desired_head_height_m above the assumed ground."""
+        if self.ground_tan == 0.0:
+            return self.config.desired_head_height_m
+        return self.config.desired_head_height_m + self.ground_tan * x_d
 
 
 class Tick:
@@ -251,6 +277,10 @@ class VlsLaw(ProjectLeafSystem):
         logs (the gravity entry is 0 here: the law has no gravity term).
       - ``desired_head``: (x, z, pitch) of Sigma_Hd in the world [m, m, rad].
 
+    ``ground_slope_rad``: the scenario's ground slope [rad] (> 0 rising along
+    +x, the plane through the world origin), which Sigma_Hd's height follows
+    when ``config.assumed_ground`` is "scenario".
+
     State (named discrete groups): the held outputs above, and the rule's
     memory ``head_x_reference`` (the reference x of Sigma_Hd [m]) and
     ``exchange_count`` (the last exchange count seen in gait_report). The
@@ -259,11 +289,11 @@ class VlsLaw(ProjectLeafSystem):
     """
 
     def __init__(self, *, plant, humanoid, config: VlsLawConfig, X_WR: RigidTransform,
-                 gait_report_model):
+                 gait_report_model, ground_slope_rad: float = 0.0):
         super().__init__()
         self._plant = plant
         self._humanoid = humanoid
-        self._law = LawConstants(plant, humanoid, config, X_WR)
+        self._law = LawConstants(plant, humanoid, config, X_WR, ground_slope_rad)
         self._law_config = config
         # Own support-rooted dynamics (constant layouts only; it holds no context).
         self._dynamics = SupportRootedDynamics(plant, humanoid)
@@ -365,7 +395,7 @@ class VlsLaw(ProjectLeafSystem):
         discrete_state.set_value(self._torque_terms_state, np.array(
             [tau_h_norm, tau_t5, tau_w11, tau_g_norm], dtype=float))
         discrete_state.set_value(self._desired_head_state, np.array(
-            [x_d, c.desired_head_height_m, c.desired_head_pitch_rad]))
+            [x_d, self._law.desired_head_z(x_d), c.desired_head_pitch_rad]))
 
     # ------------------------------------------- hooks of the augmented controller
     def _initialize_parts(self, tick: Tick, discrete_state) -> None:
@@ -415,5 +445,5 @@ def _plant_context_producer(plant, state_input):
 __all__ = [
     "VlsLaw", "VlsLawConfig", "LawConstants", "Tick", "law_torques", "sagittal_pose_error",
     "feedforward_torques", "desired_head_x", "clip_scalar", "PAPER_PATTERN",
-    "DESIRED_HEAD_RULES", "HIP_FEEDFORWARD_DIRECTIONS",
+    "DESIRED_HEAD_RULES", "HIP_FEEDFORWARD_DIRECTIONS", "ASSUMED_GROUNDS",
 ]

@@ -8,14 +8,16 @@ from models.humanoid import add_humanoid
 from systems.vls_controller import make_vls_controller
 
 
-def fixed_controller(plant, humanoid, support_rooted, config, report, context, X_HR, X_WR, t):
+def fixed_controller(plant, humanoid, support_rooted, config, report, context, X_HR, X_WR, t,
+                     ground_slope_rad=0.0):
     """(controller, its context) at time t with X_HR, report and the plant state of `context` fixed.
 
-    support_rooted is not used (the controller has its own). The
+    support_rooted is not used (the controller has its own); ground_slope_rad
+    is the scenario's ground slope the controller is told [rad]. The
     initialization event sets the rule memory and computes the first sample.
     """
     controller = make_vls_controller(plant=plant, humanoid=humanoid, config=config, X_WR=X_WR,
-                                     gait_report_model=report)
+                                     gait_report_model=report, ground_slope_rad=ground_slope_rad)
     c = controller.CreateDefaultContext()
     controller.GetInputPort("X_HR").FixValue(c, AbstractValue.Make(X_HR))
     controller.GetInputPort("gait_report").FixValue(c, AbstractValue.Make(report))

@@ -277,6 +277,14 @@ def test_walker_starts_flat_on_the_slope_with_the_trunk_upright(slope):
     report = handles.gait_state.GetOutputPort("gait_report").Eval(
         handles.gait_state.GetMyContextFromRoot(root))
     assert report.state != "fallen" and report.evidence[report.support_side].in_contact
+    # The diagram tells the controller the slope (controller.assumed_ground: scenario):
+    # its desired head frame is desired_head_height_m above the sloped ground under it.
+    controller = diagram.GetSubsystemByName("vls_controller")
+    x_d, z_d, _ = controller.GetOutputPort("desired_head").Eval(
+        controller.GetMyContextFromRoot(root))
+    assert z_d == pytest.approx(scenario.controller.desired_head_height_m
+                                + ground_height(x_d, slope), abs=1e-12)
+    assert abs(ground_height(x_d, slope)) > 0.005
 
 
 def test_payload_changes_total_mass_and_centre_of_mass_as_by_hand():

@@ -43,7 +43,7 @@ def _stance(plant, humanoid, velocities=None):
     return context
 
 
-def _evaluate(model, config, context, t, *, t1=0.0, swing_load=0.0):
+def _evaluate(model, config, context, t, *, t1=0.0, swing_load=0.0, ground_slope_rad=0.0):
     plant, humanoid, support_rooted = model
     report = dataclasses.replace(
         initial_report(GaitStateParams(initial_support_side="right")),
@@ -52,7 +52,7 @@ def _evaluate(model, config, context, t, *, t1=0.0, swing_load=0.0):
                   "right": FootEvidence(heel_contact=True, toe_contact=True, normal_force=600.0)})
     X_HR = plant.EvalBodyPoseInWorld(context, plant.GetBodyByName("head")).inverse().multiply(X_WR)
     return fixed_controller(plant, humanoid, support_rooted, config, report, context, X_HR,
-                            X_WR, t)
+                            X_WR, t, ground_slope_rad=ground_slope_rad)
 
 
 def _ankle_xz(plant, context, side):
@@ -80,16 +80,25 @@ def _trajectory(**planner) -> VlsControllerConfig:
         swing_leg_planner=SwingLegPlannerConfig(**dict(path, **planner)))
 
 
-@pytest.mark.parametrize("elapsed", [0.1, 0.2, 0.3, 0.5])
-def test_swing_foot_targets_put_the_ankle_on_the_path(free_model, elapsed):
-    """Set the PD targets on the plant: its ankle is where the closed-form path says."""
+@pytest.mark.parametrize("elapsed,slope,assumed_ground", [
+    (0.1, 0.0, "scenario"), (0.2, 0.0, "scenario"), (0.3, 0.0, "scenario"), (0.5, 0.0, "scenario"),
+    (0.2, 0.06, "scenario"), (0.5, 0.06, "scenario"), (0.5, -0.06, "scenario"),
+    (0.2, 0.06, "flat")])
+def test_swing_foot_targets_put_the_ankle_on_the_path(free_model, elapsed, slope, assumed_ground):
+    """Set the PD targets on the plant: its ankle is where the closed-form path says.
+
+    On a slope the controller knows (assumed_ground "scenario"), the path's
+    heights are above the sloped ground z = x tan(slope) under the path's x;
+    with "flat" they are world heights, as on the flat ground.
+    """
     plant, humanoid, _ = free_model
     v = np.zeros(plant.num_velocities())
     v[plant.GetJointByName("base_x").velocity_start()] = 0.7
     context = _stance(plant, humanoid, v)
     start = _ankle_xz(plant, context, "left")
     config = _trajectory()
-    controller, c = _evaluate(free_model, config, context, elapsed)
+    config.assumed_ground = assumed_ground
+    controller, c = _evaluate(free_model, config, context, elapsed, ground_slope_rad=slope)
     desired = controller.GetOutputPort("pd_desired_state").Eval(c)
 
     pelvis_x = plant.EvalBodyPoseInWorld(context, plant.GetBodyByName("waist")).translation()[0]
@@ -102,6 +111,8 @@ def test_swing_foot_targets_put_the_ankle_on_the_path(free_model, elapsed):
         blend = 0.5 * (1.0 - math.cos(math.pi * s))
         expected = np.array([start[0] + blend * (landing - start[0]),
                              height + 0.06 * math.sin(math.pi * s)])
+    if assumed_ground == "scenario":
+        expected[1] += math.tan(slope) * expected[0]
     moved = _stance(plant, humanoid)
     for joint in ("left_hip", "left_knee"):
         plant.GetJointByName(joint).set_angle(

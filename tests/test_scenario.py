@@ -80,6 +80,7 @@ def test_every_field_is_commented():
     ("controller: {kp: [20, 290]}", "controller.kp"),
     ("controller: {mode: magic}", "controller.mode"),
     ("controller: {desired_head_rule: teleport}", "controller.desired_head_rule"),
+    ("controller: {assumed_ground: bumpy}", "controller.assumed_ground"),
     ("pose_sensor: {latency_s: 0.01}", "pose_sensor.latency_s"),
     ("pose_sensor: {sample_period_s: 0.01, latency_s: 0.015}", "pose_sensor.latency_s"),
     ("plant: {time_step: -0.001}", "plant.time_step"),

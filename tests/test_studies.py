@@ -249,3 +249,15 @@ def test_tiny_terrain_and_payload_studies_in_process(tmp_path, study, extra):
     assert "map_survival.png" in written and "table.md" in written
     text = (tmp_path / "table.md").read_text()
     assert f"Study {study}" in text and "walks up to" in text
+
+
+def test_waist_height_is_measured_above_the_sloped_ground():
+    """mean_waist_height_m on a slope: the height above the ground under the waist, not the world z."""
+    from diagrams.sweep import _height_above_ground
+
+    slope = math.radians(4.0)
+    x = np.linspace(-0.5, 6.0, 7)
+    p_W = np.column_stack([x, np.zeros_like(x), 0.85 + x * math.tan(slope)])
+    np.testing.assert_allclose(_height_above_ground(p_W, slope), 0.85, atol=1e-12)
+    # Level ground: the world z itself, the same bits.
+    np.testing.assert_array_equal(_height_above_ground(p_W, 0.0), p_W[:, 2])

@@ -1,6 +1,7 @@
 """The VLS controller (systems.vls_law.VlsLaw and its augmented subclass) against eq. 30-33 computed independently (welded reference models)."""
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -333,3 +334,34 @@ def test_swing_knee_mid_swing_and_loaded_extension(free_model, ahead, load, expe
     knee = plant.GetJointByName("left_knee")
     assert desired[plant.GetJointActuatorByName("left_knee").input_start()] == pytest.approx(
         0.8 if load == 0.0 else knee.get_angle(context))
+
+
+@pytest.mark.parametrize("slope,assumed_ground", [(0.07, "scenario"), (-0.05, "scenario"),
+                                                  (0.07, "flat"), (0.0, "scenario")])
+def test_head_target_height_is_above_the_assumed_ground(free_model, slope, assumed_ground):
+    """Sigma_Hd is desired_head_height_m above the ground the controller assumes.
+
+    With assumed_ground "scenario" the controller is told the scenario's
+    slope: the desired head frame sits at z = h + x_d tan(slope) (the sloped
+    ground through the world origin under it), and eq. 30's height error
+    changes by exactly that rise; with "flat" it stays at the world height h.
+    """
+    plant, humanoid, support_rooted = free_model
+    context = _posture(plant, humanoid)
+    config = VlsControllerConfig(
+        mode="paper", desired_head_rule="fixed", desired_head_lead_m=0.35,
+        desired_head_height_m=1.50, assumed_ground=assumed_ground,
+        hip_feedforward_amplitude_nm=0.0, waist_feedforward_amplitude_nm=0.0)
+    dpsi_flat, X_WH = _paper_dpsi(plant, context, config)
+    X_HR = X_WH.inverse().multiply(X_WR)
+    controller, c = fixed_controller(plant, humanoid, support_rooted, config, _report("right"),
+                                     context, X_HR, X_WR, 0.0, ground_slope_rad=slope)
+    x_d, z_d, pitch_d = controller.GetOutputPort("desired_head").Eval(c)
+    assert x_d == pytest.approx(X_WH.translation()[0] + 0.35, abs=1e-12)
+    rise = math.tan(slope) * x_d if assumed_ground == "scenario" else 0.0
+    assert z_d == pytest.approx(1.50 + rise, abs=1e-12)
+    expected = dpsi_flat + np.array([0.0, 0.0, rise])
+    np.testing.assert_allclose(controller.GetOutputPort("head_error").Eval(c), expected,
+                               atol=1e-10)
+    if slope != 0.0 and assumed_ground == "scenario":
+        assert abs(rise) > 0.01  # the target really moved (x_d is about 0.4 m)
