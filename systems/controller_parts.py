@@ -37,12 +37,6 @@ SOLE_TORQUE_LOADS = ("weight", "measured", "lesser")
 SWING_FOOT_VERTICAL_PROFILES = ("sin", "sin2")
 
 
-def _pitch(X_WB) -> float:
-    """World pitch of a body [rad] (rotation about world y)."""
-    R = X_WB.rotation().matrix()
-    return float(np.arctan2(R[0, 2], R[0, 0]))
-
-
 class HumanoidLayout:
     """Constant facts of the humanoid that the parts read: rows, indices, bodies, sizes.
 
@@ -335,7 +329,7 @@ class SwingAnkleLevel:
         c = self.config
         evidence = _evidence(tick, tick.swing)
         if evidence is None or not evidence.in_contact:
-            foot_pitch = _pitch(tick.pose(self._layout.foot_bodies[tick.swing]))
+            foot_pitch = tick.pitch(self._layout.foot_bodies[tick.swing])
             tau = c.kp * (-c.toe_up_rad - foot_pitch)
             u[self._layout.rows[tick.swing, "ankle"]] += float(clip_scalar(tau, -c.max_nm, c.max_nm))
 
@@ -438,8 +432,7 @@ class TrunkUpright:
 
     def write_targets(self, desired: np.ndarray, tick: Tick) -> None:
         layout = self._layout
-        X_WP = tick.pose(layout.waist_body)
-        pitch = _pitch(X_WP)
+        pitch = tick.pitch(layout.waist_body)
         rate = float(tick.velocity(layout.waist_body).rotational()[1])
         # Thigh pitch = pelvis pitch + hip angle.
         row = layout.rows[tick.support, "hip"]
@@ -654,7 +647,7 @@ class SwingLegPlanner:
         layout = self._layout
         X_WP = tick.pose(layout.waist_body)
         V_WP = tick.velocity(layout.waist_body)
-        pitch = _pitch(X_WP)
+        pitch = tick.pitch(layout.waist_body)
         pitch_rate = float(V_WP.rotational()[1])
         pelvis_x = float(X_WP.translation()[0])
         pelvis_speed = float(V_WP.translational()[0])

@@ -319,7 +319,7 @@ class SupportRootedDynamics:
                     coordinate_names, v_index, q_index, act_cols, T0, base_block)
 
     def Calc(self, plant_context, support_side: str,
-             toe_pivot: bool) -> SupportRootedChain:
+             toe_pivot: bool, *, x=None) -> SupportRootedChain:
         """The chain at the context's q and at the chain velocities implied
         by its v (joint rates; the support foot's pitch rate if toe_pivot).
 
@@ -327,6 +327,8 @@ class SupportRootedDynamics:
         before evaluating C v and J' v, so the context need not satisfy the
         constraints exactly. plant_context is only read; the chain's lazy
         quantities evaluate in it while it holds the same positions.
+        x: the context's state [q; v], if the caller has it already (the
+        controller's state input): saves reading it back from the context.
         """
         if support_side not in SIDES:
             raise ValueError(f"support_side must be one of {SIDES}, got "
@@ -338,7 +340,7 @@ class SupportRootedDynamics:
         foot = self._feet[support_side]
         world = self._world
         context = plant_context
-        x_full = plant.GetPositionsAndVelocities(plant_context)
+        x_full = plant.GetPositionsAndVelocities(plant_context) if x is None else x
         q_full = x_full[:self._nq]
         v_full = x_full[self._nq:]
 

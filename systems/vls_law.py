@@ -220,12 +220,14 @@ class Tick:
     plant_context: the controller's own plant context (a cache entry of its
     Context, filled from the ``state`` input once per new state), in which
     every body pose, velocity and the support-rooted chain of this tick are
-    evaluated, so the kinematics are computed once per tick.
+    evaluated, so the kinematics are computed once per tick. A body's pose,
+    velocity and pitch are read from the plant once per tick and then kept
+    in the tick (several parts read the waist's), which lives for one update.
     """
 
     __slots__ = ("t", "x", "plant_context", "report", "X_HR", "support", "swing", "t1",
                  "toe_pivot", "head_x_reference", "swing_start_x", "_plant", "_dynamics",
-                 "_chain")
+                 "_chain", "_poses", "_velocities", "_pitches")
 
     def __init__(self, *, t, x, plant, plant_context, report, X_HR, dynamics,
                  head_x_reference, swing_start_x=0.0):
@@ -243,21 +245,40 @@ class Tick:
         self.swing_start_x = swing_start_x
         self._dynamics = dynamics
         self._chain = None
+        self._poses = {}
+        self._velocities = {}
+        self._pitches = {}
 
     @property
     def chain(self):
         """The support-rooted chain of this tick (systems.support_rooted), made on first use."""
         if self._chain is None:
-            self._chain = self._dynamics.Calc(self.plant_context, self.support, self.toe_pivot)
+            self._chain = self._dynamics.Calc(self.plant_context, self.support, self.toe_pivot,
+                                              x=self.x)
         return self._chain
 
     def pose(self, body) -> RigidTransform:
         """X_WB of a plant body at this tick."""
-        return self._plant.EvalBodyPoseInWorld(self.plant_context, body)
+        X_WB = self._poses.get(body)
+        if X_WB is None:
+            X_WB = self._poses[body] = self._plant.EvalBodyPoseInWorld(self.plant_context, body)
+        return X_WB
 
     def velocity(self, body):
         """V_WB (SpatialVelocity) of a plant body at this tick."""
-        return self._plant.EvalBodySpatialVelocityInWorld(self.plant_context, body)
+        V_WB = self._velocities.get(body)
+        if V_WB is None:
+            V_WB = self._velocities[body] = self._plant.EvalBodySpatialVelocityInWorld(
+                self.plant_context, body)
+        return V_WB
+
+    def pitch(self, body) -> float:
+        """World pitch of a plant body at this tick [rad] (its rotation about world y)."""
+        pitch = self._pitches.get(body)
+        if pitch is None:
+            R = self.pose(body).rotation().matrix()
+            pitch = self._pitches[body] = float(np.arctan2(R[0, 2], R[0, 0]))
+        return pitch
 
 
 class VlsLaw(ProjectLeafSystem):
