@@ -88,7 +88,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import Rgba, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.systems.framework import BasicVector, ValueProducer
+from pydrake.systems.framework import ValueProducer
 
 from systems.drm import DEFAULT_RTOL, PAPER_SCALE, reconfiguration_stack, unit_ball_volume
 from systems.drm_drake import ROW_INDEX, DrmEvaluator, LinkPoint
@@ -567,7 +567,9 @@ class DrmMonitor(ProjectLeafSystem):
 
     State: an abstract DrmSample, recomputed by a periodic unrestricted update
     every ``params.period_s`` (and at initialization, so outputs are valid at
-    t = 0).
+    t = 0), and its ``drm_vector`` in a discrete state group written by the
+    same update, so that the ``drm_vector`` output is a state output port
+    (served by Drake: no Python call per evaluation, e.g. by its logger).
 
     The plant context the kinematics and M(q) are evaluated in lives in a
     cache entry of the monitor's own Context (``plant_context``, depending on
@@ -597,13 +599,12 @@ class DrmMonitor(ProjectLeafSystem):
         # Model value: evaluate at the plant's default configuration, right support, flat.
         model_sample = self._evaluator.Evaluate(default_plant_context, "right", False)
         self._sample_state = self.DeclareAbstractState(AbstractValue.Make(model_sample))
+        self._names = self._vector_names()
+        self._vector_state = self.DeclareDiscreteState(model_sample.vector())
         self.DeclareInitializationUnrestrictedUpdateEvent(self._Update)
         self.DeclarePeriodicUnrestrictedUpdateEvent(
             period_sec=self._params.period_s, offset_sec=0.0, update=self._Update)
-        self._names = self._vector_names()
-        self._drm_vector_output = self.DeclareVectorOutputPort(
-            name="drm_vector", size=len(self._names), calc=self._CalcVector,
-            prerequisites_of_calc={self.abstract_state_ticket(self._sample_state)})
+        self._drm_vector_output = self.DeclareStateOutputPort("drm_vector", self._vector_state)
         self._drm_ellipsoids_output = self.DeclareStateOutputPort(
             "drm_ellipsoids", self._sample_state)
 
@@ -640,10 +641,7 @@ class DrmMonitor(ProjectLeafSystem):
         sample = self._evaluator.Evaluate(plant_context, report.support_side,
                                           bool(report.toe_pivot), context.get_time())
         state.get_mutable_abstract_state(int(self._sample_state)).set_value(sample)
-
-    def _CalcVector(self, context, output: BasicVector):
-        sample = context.get_abstract_state(int(self._sample_state)).get_value()
-        output.SetFromVector(sample.vector())
+        state.get_mutable_discrete_state().set_value(self._vector_state, sample.vector())
 
     def get_state_input_port(self):
         return self._state_input
