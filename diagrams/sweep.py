@@ -7,7 +7,9 @@ it on the engine (diagrams/engine.py). This module is the part that does not
 need a cluster:
 
 - :func:`resolve_key` checks a key such as ``controller.kp[2]`` against the
-  typed scenario (diagrams/scenario.py) and names what is wrong with it;
+  typed scenario (diagrams/scenario.py) and names what is wrong with it
+  (:func:`resolve_keys` checks a sweep's keys together, so that keys may add
+  several list elements, ``pushes[0]`` and ``pushes[1]``);
   :func:`parse_value` reads a value of the key's type;
 - :class:`SweepSpec` holds the sweep and :meth:`SweepSpec.runs` lists its
   runs (the grid in row-major order of the keys as given, then, for random
@@ -41,7 +43,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 __all__ = [
-    "KeyError_", "SweepError", "ResolvedKey", "SweepSpec", "resolve_key", "parse_value",
+    "KeyError_", "SweepError", "ResolvedKey", "SweepSpec", "resolve_key", "resolve_keys", "parse_value",
     "apply_override", "scenario_for_run", "run_task", "OUTCOME_COLUMNS", "DRM_COLUMNS",
     "row_from_walk", "error_row",
 ]
@@ -165,6 +167,53 @@ def resolve_key(key: str, base) -> ResolvedKey:
     return ResolvedKey(key=key, path=path, value_type=schema, base_value=value)
 
 
+def resolve_keys(keys, base) -> dict:
+    """{key: ResolvedKey} of a sweep's keys, checked together against ``base``.
+
+    Checked together because keys can add list elements that other keys
+    then address: with a base without pushes, ``pushes[0].phase`` and
+    ``pushes[1].phase`` together add two pushes (in any order), while
+    ``pushes[1].phase`` alone is refused (index 1 out of range: element 0
+    would be a push no key describes). The first key that stays unresolved
+    raises its own SweepError.
+    """
+    keys = list(dict.fromkeys(keys))
+    grown = copy.deepcopy(base)
+    resolved, pending = {}, keys
+    while pending:
+        errors, still = {}, []
+        for key in pending:
+            try:
+                r = resolve_key(key, grown)
+            except SweepError as e:
+                errors[key] = e
+                still.append(key)
+                continue
+            resolved[key] = r
+            if _adds_an_element(r, grown):
+                # Let the keys after it address the element it adds (defaults).
+                apply_override(grown, r, r.base_value)
+        if len(still) == len(pending):
+            raise errors[still[0]]
+        pending = still
+    return {key: resolved[key] for key in keys}
+
+
+def _adds_an_element(resolved: ResolvedKey, scenario) -> bool:
+    """True when the key's path goes one past the end of a list in ``scenario``."""
+    value = scenario
+    for step in resolved.path:
+        if isinstance(step, int):
+            if step >= len(value):
+                return True
+            value = value[step]
+        elif isinstance(value, dict):
+            value = value[step]
+        else:
+            value = getattr(value, step)
+    return False
+
+
 _TRUE = {"true", "yes", "on", "1"}
 _FALSE = {"false", "no", "off", "0"}
 
@@ -197,7 +246,13 @@ def parse_value(resolved: ResolvedKey, text: str):
 
 
 def apply_override(scenario, resolved: ResolvedKey, value) -> None:
-    """Sets the key's value in ``scenario`` (in place), adding list elements as needed."""
+    """Sets the key's value in ``scenario`` (in place), adding list elements as needed.
+
+    A run's keys are applied in the spec's order, so a key into
+    ``pushes[1]`` may come before the one into ``pushes[0]``: every missing
+    element up to the index is added with its defaults, the later key's
+    values filling element 0.
+    """
     target, schema = scenario, type(scenario)
     path = resolved.path
     for i, step in enumerate(path[:-1]):
@@ -211,8 +266,9 @@ def apply_override(scenario, resolved: ResolvedKey, value) -> None:
             schema = typing.get_args(schema)[0]
             child = target[step]
         nxt = path[i + 1]
-        if isinstance(nxt, int) and nxt == len(child):
-            # One past the end of a list of groups: a new element with its defaults.
+        while isinstance(nxt, int) and nxt >= len(child):
+            # Past the end of a list of groups: new elements with their defaults
+            # (resolve_keys has checked that a key of the run names each of them).
             child.append(typing.get_args(schema)[0]())
         target = child
     last = path[-1]

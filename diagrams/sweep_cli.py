@@ -75,7 +75,7 @@ from pathlib import Path
 from diagrams.diagram_cli import OneLineArgumentParser
 from diagrams.sweep import (
     DRM_COLUMNS, OUTCOME_COLUMNS, SweepError, SweepSpec, overrides_json, parse_value,
-    resolve_key, scenario_for_run)
+    resolve_key, resolve_keys, scenario_for_run)
 
 __all__ = ["main", "build_spec", "read_rows", "SWEEP_FILE", "RUNS_FILE", "JOURNAL_FILE"]
 
@@ -142,11 +142,14 @@ def build_spec(args, base_scenario) -> tuple[SweepSpec, dict]:
         study = STUDIES[args.study]
         sets = [(k, v) for k, v in study.sets]
         grid = [(k, list(v)) for k, v in study.grid]
-    resolved = {}
+    # Every key of the command, checked together (keys may add list
+    # elements that other keys address: pushes[0] and pushes[1]).
+    keys = [k for k, _ in sets + grid]
+    for option, texts in (("--grid", args.grid), ("--random", args.random), ("--set", args.set)):
+        keys += [_split_assignment(text, option)[0] for text in texts]
+    resolved = resolve_keys(keys, base_scenario)
 
     def resolve(key):
-        if key not in resolved:
-            resolved[key] = resolve_key(key, base_scenario)
         return resolved[key]
 
     user_grid, user_random, user_sets = [], [], []
@@ -358,8 +361,7 @@ def _prepare(args):
     if spec is None:
         spec, resolved = build_spec(args, base)
     else:
-        resolved = {k: resolve_key(k, base)
-                    for k in [k for k, _ in spec.sets] + spec.swept_keys()}
+        resolved = resolve_keys([k for k, _ in spec.sets] + spec.swept_keys(), base)
     if args.resume and spec.to_json() != stored_spec.to_json():
         raise SweepError(f"--resume: this spec differs from the one in '{out / SWEEP_FILE}' "
                          f"(give the same arguments, or none but --out and --resume)")

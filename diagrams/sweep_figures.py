@@ -359,11 +359,11 @@ if __name__ == "__main__":  # re-draw the figures of a finished sweep: python -m
     import sys
 
     from diagrams.scenario import load_scenario
-    from diagrams.sweep import SweepSpec, resolve_key
+    from diagrams.sweep import SweepSpec, resolve_keys
     from diagrams.sweep_cli import SWEEP_FILE, read_rows
 
     folder = Path(sys.argv[1])
     spec = SweepSpec.from_json(json.loads((folder / SWEEP_FILE).read_text())["spec"])
     base = load_scenario(spec.base)
-    resolved = {k: resolve_key(k, base) for k in spec.swept_keys()}
+    resolved = resolve_keys([k for k, _ in spec.sets] + spec.swept_keys(), base)
     print(write_figures(folder, spec, resolved, read_rows(folder)))

@@ -261,3 +261,25 @@ def test_waist_height_is_measured_above_the_sloped_ground():
     np.testing.assert_allclose(_height_above_ground(p_W, slope), 0.85, atol=1e-12)
     # Level ground: the world z itself, the same bits.
     np.testing.assert_array_equal(_height_above_ground(p_W, 0.0), p_W[:, 2])
+
+
+# ---------------------------------------------------------------- two new list elements
+@pytest.mark.parametrize("order", [("pushes[0]", "pushes[1]"), ("pushes[1]", "pushes[0]")])
+def test_keys_together_add_two_pushes_to_a_base_without_any(order):
+    """pushes[1] is refused alone on a base without pushes, accepted with pushes[0] (any order)."""
+    from diagrams.sweep import SweepError, resolve_keys
+
+    base = load_scenario("high_gain")
+    assert base.pushes == []
+    with pytest.raises(SweepError, match=r"'pushes\[1\]\.step': index 1 out of range"):
+        resolve_keys(["pushes[1].step"], base)
+    first, second = order
+    keys = [f"{first}.step", f"{first}.force_n[0]", f"{second}.step", f"{second}.force_n[0]"]
+    resolved = resolve_keys(keys, base)
+    assert list(resolved) == keys and base.pushes == []  # the base is not changed
+    values = {"pushes[0].step": 3, "pushes[0].force_n[0]": 100.0,
+              "pushes[1].step": 7, "pushes[1].force_n[0]": -150.0}
+    scenario = scenario_for_run(base, resolved, {k: values[k] for k in keys})
+    assert [(p.step, p.force_n[0]) for p in scenario.pushes] == [(3, 100.0), (7, -150.0)]
+    # Both pushes keep the defaults of the fields no key names.
+    assert [p.body for p in scenario.pushes] == ["waist", "waist"]
