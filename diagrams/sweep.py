@@ -7,7 +7,9 @@ it on the engine (diagrams/engine.py). This module is the part that does not
 need a cluster:
 
 - :func:`resolve_key` checks a key such as ``controller.kp[2]`` against the
-  typed scenario (diagrams/scenario.py) and names what is wrong with it;
+  typed scenario (diagrams/scenario.py) and names what is wrong with it
+  (:func:`resolve_keys` checks a sweep's keys together, so that keys may add
+  several list elements, ``pushes[0]`` and ``pushes[1]``);
   :func:`parse_value` reads a value of the key's type;
 - :class:`SweepSpec` holds the sweep and :meth:`SweepSpec.runs` lists its
   runs (the grid in row-major order of the keys as given, then, for random
@@ -41,7 +43,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 __all__ = [
-    "KeyError_", "SweepError", "ResolvedKey", "SweepSpec", "resolve_key", "parse_value",
+    "KeyError_", "SweepError", "ResolvedKey", "SweepSpec", "resolve_key", "resolve_keys", "parse_value",
     "apply_override", "scenario_for_run", "run_task", "OUTCOME_COLUMNS", "DRM_COLUMNS",
     "row_from_walk", "error_row", "step_length_alternation",
 ]
@@ -166,6 +168,53 @@ def resolve_key(key: str, base) -> ResolvedKey:
     return ResolvedKey(key=key, path=path, value_type=schema, base_value=value)
 
 
+def resolve_keys(keys, base) -> dict:
+    """{key: ResolvedKey} of a sweep's keys, checked together against ``base``.
+
+    Checked together because keys can add list elements that other keys
+    then address: with a base without pushes, ``pushes[0].phase`` and
+    ``pushes[1].phase`` together add two pushes (in any order), while
+    ``pushes[1].phase`` alone is refused (index 1 out of range: element 0
+    would be a push no key describes). The first key that stays unresolved
+    raises its own SweepError.
+    """
+    keys = list(dict.fromkeys(keys))
+    grown = copy.deepcopy(base)
+    resolved, pending = {}, keys
+    while pending:
+        errors, still = {}, []
+        for key in pending:
+            try:
+                r = resolve_key(key, grown)
+            except SweepError as e:
+                errors[key] = e
+                still.append(key)
+                continue
+            resolved[key] = r
+            if _adds_an_element(r, grown):
+                # Let the keys after it address the element it adds (defaults).
+                apply_override(grown, r, r.base_value)
+        if len(still) == len(pending):
+            raise errors[still[0]]
+        pending = still
+    return {key: resolved[key] for key in keys}
+
+
+def _adds_an_element(resolved: ResolvedKey, scenario) -> bool:
+    """True when the key's path goes one past the end of a list in ``scenario``."""
+    value = scenario
+    for step in resolved.path:
+        if isinstance(step, int):
+            if step >= len(value):
+                return True
+            value = value[step]
+        elif isinstance(value, dict):
+            value = value[step]
+        else:
+            value = getattr(value, step)
+    return False
+
+
 _TRUE = {"true", "yes", "on", "1"}
 _FALSE = {"false", "no", "off", "0"}
 
@@ -198,7 +247,13 @@ def parse_value(resolved: ResolvedKey, text: str):
 
 
 def apply_override(scenario, resolved: ResolvedKey, value) -> None:
-    """Sets the key's value in ``scenario`` (in place), adding list elements as needed."""
+    """Sets the key's value in ``scenario`` (in place), adding list elements as needed.
+
+    A run's keys are applied in the spec's order, so a key into
+    ``pushes[1]`` may come before the one into ``pushes[0]``: every missing
+    element up to the index is added with its defaults, the later key's
+    values filling element 0.
+    """
     target, schema = scenario, type(scenario)
     path = resolved.path
     for i, step in enumerate(path[:-1]):
@@ -212,8 +267,9 @@ def apply_override(scenario, resolved: ResolvedKey, value) -> None:
             schema = typing.get_args(schema)[0]
             child = target[step]
         nxt = path[i + 1]
-        if isinstance(nxt, int) and nxt == len(child):
-            # One past the end of a list of groups: a new element with its defaults.
+        while isinstance(nxt, int) and nxt >= len(child):
+            # Past the end of a list of groups: new elements with their defaults
+            # (resolve_keys has checked that a key of the run names each of them).
             child.append(typing.get_args(schema)[0]())
         target = child
     last = path[-1]
@@ -356,12 +412,13 @@ def drm_statistics(arrays: dict, keep: np.ndarray) -> dict:
             "rmsi_mean_step_range": float(np.mean(ranges)) if ranges else None}
 
 
-def row_from_walk(arrays: dict, summary: dict, *, drm: bool) -> dict:
+def row_from_walk(arrays: dict, summary: dict, *, drm: bool, ground_slope_rad: float = 0.0) -> dict:
     """The outcome columns of one walk (:data:`OUTCOME_COLUMNS`, and DRM's when ``drm``).
 
     ``summary`` is vls-walk's summary dict and ``arrays`` its logged series
     (diagrams/simulate.py). ``mean_waist_height_m`` is the waist (pelvis
-    frame) origin's height and ``mean_knee_flexion_rad`` the support knee's
+    frame) origin's height above the ground under it (the scenario's
+    ``ground_slope_rad``) and ``mean_knee_flexion_rad`` the support knee's
     angle (0 straight, > 0 bent); these and the DRM means are averaged over
     the samples after the transient (the first 5 leg exchanges; the whole
     walk when it has fewer). ``survival_s`` is the time of the fall, or the
@@ -381,7 +438,8 @@ def row_from_walk(arrays: dict, summary: dict, *, drm: bool) -> dict:
         "cycle_fraction": summary["cycle_fraction"],
         "cycle_subsequence_fraction": summary["cycle_subsequence_fraction"],
         "neck_limit_cycle_rms_m": limit_cycle.get("position_rms_m"),
-        "mean_waist_height_m": _mean_or_none(np.asarray(arrays["waist_W"])[keep, 2]),
+        "mean_waist_height_m": _mean_or_none(_height_above_ground(
+            np.asarray(arrays["waist_W"])[keep], ground_slope_rad)),
         "mean_knee_flexion_rad": _mean_or_none(support_knee_angle(arrays)[keep]),
         "step_length_alternation_m": step_length_alternation(summary.get("step_lengths_m", [])),
         "wall_s": summary.get("wall_s"),
@@ -391,6 +449,13 @@ def row_from_walk(arrays: dict, summary: dict, *, drm: bool) -> dict:
         row.update(drm_statistics(arrays, keep) if "drm_vector" in arrays
                    else {name: None for name in DRM_COLUMNS})
     return row
+
+
+def _height_above_ground(p_W: np.ndarray, ground_slope_rad: float) -> np.ndarray:
+    """Heights [m] of world points (rows x, y, z) above the (sloped) ground under them."""
+    if ground_slope_rad == 0.0:
+        return p_W[:, 2]
+    return p_W[:, 2] - p_W[:, 0] * math.tan(ground_slope_rad)
 
 
 def error_row(error: str, *, drm: bool) -> dict:
@@ -435,7 +500,8 @@ def run_task(task: dict) -> dict:
     scenario = load_scenario_from_string(task["scenario_yaml"])
     result = simulate_walk(scenario, task["duration_s"])
     row = row_from_walk(walk_arrays_with_drm(result), result.summary,
-                        drm=bool(scenario.drm_monitor.enabled))
+                        drm=bool(scenario.drm_monitor.enabled),
+                        ground_slope_rad=scenario.ground_slope_rad)
     if result.stopped and not row["error"]:
         row["error"] = f"stopped ({result.stopped})"
     row["wall_s"] = time.perf_counter() - wall0
