@@ -129,6 +129,78 @@ def floquet_multipliers(map_batch, dimension: int, h: float, scales=None) -> dic
     return {"jacobian": J, "p_star": p_star, "multipliers": multipliers_of(J), "failed_runs": []}
 
 
+# ------------------------------------------- a section defined by the state
+def interpolated_crossing(g_before: float, g_after: float, z_before, z_after):
+    """(s, z): where g crosses 0 between two samples, z interpolated linearly at that fraction.
+
+    g_before < 0 <= g_after; s = -g_before / (g_after - g_before) in (0, 1].
+    The interpolated point moves continuously when the crossing moves past a
+    sample (s -> 1 before, s -> 0 after give the same point), which is what
+    makes a sampled orbit's section map continuous.
+    """
+    s = -g_before / (g_after - g_before)
+    z_before, z_after = np.asarray(z_before, dtype=float), np.asarray(z_after, dtype=float)
+    return float(s), z_before + s * (z_after - z_before)
+
+
+def tangent_basis(gradient) -> np.ndarray:
+    """An orthonormal basis (n x n-1) of the section's tangent space {dz : gradient . dz = 0}."""
+    gradient = np.asarray(gradient, dtype=float)
+    _, _, vt = np.linalg.svd(gradient.reshape(1, -1))
+    return vt[1:].T
+
+
+def section_map_jacobian(DS: np.ndarray, DE: np.ndarray, gradient) -> dict:
+    """The section map's Jacobian on the section's tangent space, from perturbations off it.
+
+    The perturbations are applied to a state before the section (a plant
+    sample before the crossing, where a state exists); DS[:, i] is the
+    derivative of the crossing in that stride (z_s) along perturbation i and
+    DE[:, i] of the crossing one stride later (z_e). Both lie on the section,
+    and z_e = P(z_s), so DP DS = DE. In a basis B of the tangent space
+    (gradient . B = 0), A (B^T DS) = B^T DE is solved by least squares
+    (n equations per row for n - 1 unknowns: the flow direction, which moves
+    neither crossing of an autonomous flow, is in the null space of both);
+    ``residual`` is |A B^T DS - B^T DE| / |B^T DE| (Frobenius), 0 for a map
+    of the section alone, larger where the run depends on more than z_s (the
+    walker's controller schedule relative to the state).
+    """
+    B = tangent_basis(gradient)
+    S, E = B.T @ DS, B.T @ DE
+    A = E @ np.linalg.pinv(S)
+    norm = float(np.linalg.norm(E))
+    singular = np.linalg.svd(S, compute_uv=False)
+    return {"A": A, "basis": B,
+            "residual": float(np.linalg.norm(A @ S - E) / norm) if norm > 0 else 0.0,
+            "start_singular_values": singular,
+            "off_section": float(np.abs(np.asarray(gradient) @ DS).max())}
+
+
+def floquet_multipliers_on_section(map_batch, dimension: int, h: float, gradient,
+                                   scales=None) -> dict:
+    """Multipliers of a section map from runs that start before the section.
+
+    map_batch: perturbations delta -> list of [z_s, z_e] (2 n values: the
+    crossing of the run's own stride and the next one, NaN where a run
+    failed); gradient: the section function's gradient in z at the fixed
+    point. Central differences give DS and DE (:func:`section_map_jacobian`),
+    the multipliers are the eigenvalues of A (n - 1 of them).
+    """
+    J, p_star, results = central_difference_jacobian(map_batch, dimension, h, scales)
+    n = dimension
+    failed = [i for i, r in enumerate(results) if not np.all(np.isfinite(r))]
+    out = {"jacobian_start": J[:n], "jacobian_end": J[n:], "z_start": p_star[:n],
+           "p_star": p_star[n:], "failed_runs": failed, "multipliers": None,
+           "jacobian": None, "residual": None}
+    if failed:
+        return out
+    section = section_map_jacobian(J[:n], J[n:], gradient)
+    out.update(jacobian=section["A"], basis=section["basis"], residual=section["residual"],
+               start_singular_values=section["start_singular_values"],
+               off_section=section["off_section"], multipliers=multipliers_of(section["A"]))
+    return out
+
+
 def multiplier_change(a: np.ndarray, b: np.ndarray) -> float:
     """Largest distance between two multiplier sets matched one to one (optimal for small sets).
 

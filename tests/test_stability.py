@@ -270,3 +270,81 @@ def test_stability_json_and_figure_from_a_known_map(tmp_path, monkeypatch):
     args = cli._parse(["--out", str(out), "--force"])
     assert cli.run(args) == 0
     assert "half_perturbation" not in json.loads((out / "stability.json").read_text())
+
+
+# ------------------------------------------------ a section defined by the state
+_HOPF = dict(mu=0.25, omega=2 * math.pi, b=1.0, lam=3.0, k=1.0)
+
+
+def _hopf_system():
+    """Hopf normal form (x, y) with a shear b r^2, and w' = -lam w + k x driven by it."""
+    from pydrake.symbolic import Variable
+    from pydrake.systems.primitives import SymbolicVectorSystem
+
+    x, y, w = Variable("x"), Variable("y"), Variable("w")
+    mu, omega, b, lam, k = (_HOPF[n] for n in ("mu", "omega", "b", "lam", "k"))
+    r2 = x * x + y * y
+    return SymbolicVectorSystem(
+        state=[x, y, w],
+        dynamics=[x * (mu - r2) - y * (omega + b * r2), y * (mu - r2) + x * (omega + b * r2),
+                  -lam * w + k * x])
+
+
+def _hopf_sampled_crossings(system, state, dt=1e-3):
+    """From `state`, samples every dt (Drake's integrator in between): [z_s, z_e].
+
+    The section is y = 0 crossed upward (g = y); z_s is its first crossing,
+    interpolated between samples, z_e the next one (half a period later at
+    least).
+    """
+    from pydrake.systems.analysis import Simulator
+
+    from diagrams.stability import interpolated_crossing
+
+    simulator = Simulator(system)
+    simulator.get_mutable_integrator().set_target_accuracy(1e-10)
+    context = simulator.get_mutable_context()
+    context.SetContinuousState(state)
+    crossings, before, j, t_start = [], np.array(state, dtype=float), 0, None
+    while len(crossings) < 2 and j * dt < 4.0:
+        j += 1
+        simulator.AdvanceTo(j * dt)
+        after = context.get_continuous_state_vector().CopyToVector()
+        if before[1] < 0.0 <= after[1] and (t_start is None or j * dt > t_start + 0.5):
+            crossings.append(interpolated_crossing(before[1], after[1], before, after)[1])
+            t_start = j * dt
+        before = after
+    return np.concatenate(crossings)
+
+
+@pytest.mark.parametrize("lead_samples", [1, 37])
+def test_hopf_oscillator_section_multipliers_are_known(lead_samples):
+    # The limit cycle r = sqrt(mu) has the radial multiplier exp(-2 mu T) and the
+    # driven w the multiplier exp(-lam T), T = 2 pi / (omega + b mu); the section
+    # y = 0 is crossed between samples 1 ms apart, the runs start `lead_samples`
+    # samples before the crossing (off the section) in all three coordinates.
+    from diagrams.stability import floquet_multipliers_on_section
+
+    mu, omega, b, lam = (_HOPF[n] for n in ("mu", "omega", "b", "lam"))
+    T = 2 * math.pi / (omega + b * mu)
+    system = _hopf_system()
+    # A state on the cycle, with w on its periodic orbit, lead_samples * 1 ms before y = 0.
+    r0, theta = math.sqrt(mu), -(omega + b * mu) * (lead_samples - 0.4) * 1e-3
+    k = _HOPF["k"]
+    w0 = k * r0 * (lam * math.cos(theta) + (omega + b * mu) * math.sin(theta)) / (
+        lam ** 2 + (omega + b * mu) ** 2)
+    start = np.array([r0 * math.cos(theta), r0 * math.sin(theta), w0])
+    batch = _batch_of(lambda s: _hopf_sampled_crossings(system, s), start)
+    estimates = [floquet_multipliers_on_section(batch, 3, h, gradient=[0.0, 1.0, 0.0])
+                 for h in (1e-3, 5e-4)]
+    expected = [math.exp(-2 * mu * T), math.exp(-lam * T)]
+    for estimate in estimates:
+        assert estimate["multipliers"].shape == (2,)
+        # Linear interpolation between 1 ms samples: 4e-4 here (2e-5 at 0.25 ms).
+        np.testing.assert_allclose(estimate["multipliers"].real, expected, atol=1e-3)
+        np.testing.assert_allclose(estimate["multipliers"].imag, 0.0, atol=1e-9)
+        # The fixed point is a fixed point (on the cycle), and P depends on z_s alone.
+        np.testing.assert_allclose(estimate["p_star"], estimate["z_start"], atol=1e-5)
+        assert estimate["residual"] < 5e-3
+    # The halving check of the issue: 5e-7 here.
+    assert multiplier_change(estimates[0]["multipliers"], estimates[1]["multipliers"]) < 1e-5
