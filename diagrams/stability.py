@@ -201,6 +201,62 @@ def floquet_multipliers_on_section(map_batch, dimension: int, h: float, gradient
     return out
 
 
+def decision_clean_column(run, index: int, dimension: int, *, size: float, min_size: float,
+                          reference, shrink: float = 4.0, halving: bool = False,
+                          scale: float = 1.0) -> dict:
+    """Central-difference column i of a piecewise-smooth map, within the piece that holds z*.
+
+    run(delta) -> (P(z* + delta), decisions): the map's value and the discrete
+    decisions taken on the way (any comparable value; for the walker, the
+    gait-state updates at which an exchange or a toe pivot changed);
+    reference: the decisions of the unperturbed run. The step starts at
+    ``size`` and is divided by ``shrink`` until both runs (+h and -h) take the
+    reference's decisions (the column is then that of the smooth piece, not a
+    jump divided by 2h) or the step would fall below ``min_size`` (the column
+    is kept, marked not clean). With ``halving`` the runs at h/2 are added
+    (``half``), with their own clean flag. ``tried`` lists each step and
+    whether it was clean.
+    """
+    h, tried = float(size), []
+    while True:
+        delta = np.zeros(dimension)
+        delta[index] = h * scale
+        plus, plus_decisions = run(delta)
+        minus, minus_decisions = run(-delta)
+        clean = plus_decisions == reference and minus_decisions == reference
+        tried.append({"h": h, "clean": bool(clean)})
+        if clean or h / shrink < min_size:
+            break
+        h /= shrink
+    record = {"index": index, "h": h, "clean": bool(clean), "tried": tried,
+              "plus": np.asarray(plus, dtype=float).tolist(),
+              "minus": np.asarray(minus, dtype=float).tolist()}
+    if halving:
+        delta = np.zeros(dimension)
+        delta[index] = 0.5 * h * scale
+        half_plus, half_plus_decisions = run(delta)
+        half_minus, half_minus_decisions = run(-delta)
+        record["half"] = {"h": 0.5 * h,
+                          "clean": bool(half_plus_decisions == reference
+                                        and half_minus_decisions == reference),
+                          "plus": np.asarray(half_plus, dtype=float).tolist(),
+                          "minus": np.asarray(half_minus, dtype=float).tolist()}
+    return record
+
+
+def jacobian_from_columns(records, dimension: int, *, half: bool = False,
+                          scales=None) -> np.ndarray:
+    """J[:, i] = (P(+h_i) - P(-h_i)) / 2 h_i s_i from decision_clean_column records."""
+    scales = np.ones(dimension) if scales is None else np.asarray(scales, dtype=float)
+    by_index = {r["index"]: (r["half"] if half else r) for r in records}
+    first = np.asarray(by_index[0]["plus"])
+    J = np.empty((len(first), dimension))
+    for i in range(dimension):
+        r = by_index[i]
+        J[:, i] = (np.asarray(r["plus"]) - np.asarray(r["minus"])) / (2.0 * r["h"] * scales[i])
+    return J
+
+
 def multiplier_change(a: np.ndarray, b: np.ndarray) -> float:
     """Largest distance between two multiplier sets matched one to one (optimal for small sets).
 
@@ -225,13 +281,14 @@ def map_serial(function, payloads):
 
 
 def map_engine(function, payloads, *, workers: int | None = None,
-               scheduler: str | None = None):
+               scheduler: str | None = None, finished: list | None = None):
     """Applies function to each payload on the project's Dask engine, results in payload order.
 
     diagrams/engine.py: a LocalCluster of `workers` single-threaded processes,
     or the cluster at `scheduler`; each task builds its own diagram from its
     payload (diagrams do not pickle). A task that fails raises RuntimeError
-    naming it (a stride map with a hole has no Jacobian).
+    naming it (a stride map with a hole has no Jacobian). finished, if given,
+    receives each value as its task ends (what an interrupted caller keeps).
     """
     from diagrams.engine import Engine
 
@@ -242,32 +299,63 @@ def map_engine(function, payloads, *, workers: int | None = None,
             if result.error:
                 raise RuntimeError(f"stability task {result.index} failed: {result.error}")
             results[result.index] = result.value
+            if finished is not None:
+                finished.append(result.value)
     return results
 
 
 # ---------------------------------------------------------- the walker's map
+SECTION_KINDS = ("delay", "event")
+
+
 @dataclass(frozen=True)
 class SectionDefinition:
     """Where the walker's stride map samples the walk (written to stability.json)."""
 
-    # The exchange that closes each stride: the support leg becomes this side again.
+    # The support leg at the section: the stride closes when this side is the support again.
     support_side: str
     # Coordinate names of z, in order.
     coordinates: tuple
-    # Time of the section after that exchange [s] (a whole number of gait periods).
+    # "delay": a fixed time after the closing exchange (t1, a gait-state update);
+    # "event": the state crosses a hypersurface (event_function = event_value_m, upward).
+    kind: str = "delay"
+    # delay: time of the section after that exchange [s] (a whole number of gait periods).
     delay_s: float = 0.15
+    # event: value of base x - support foot x [m] where the section lies (0: the base
+    # above the support foot's origin, mid-stance).
+    event_value_m: float = 0.0
+    # event: the perturbed runs start this long before the walk's crossing [s] (whole
+    # plant steps), where a plant state exists, and cross the section in that stride.
+    restart_lead_s: float = 0.03
     # Exchanges per stride (2: a full gait cycle, no mirroring).
     steps_per_stride: int = 2
 
+    @property
+    def event_function(self) -> str:
+        return (f"g(x) = base_x - {self.support_side}_foot_x - value [m] (world x of the "
+                f"floating base's planar joint minus that of the {self.support_side}_foot "
+                "body's origin), crossed upward")
+
     def describe(self) -> str:
+        coordinates = ("z = the support foot's height and pitch, the 17 joint angles, the "
+                       "support foot's forward, vertical and pitch velocities and the 17 joint "
+                       "rates (the forward position left out; the base follows from the support "
+                       "foot)")
+        if self.kind == "event":
+            return (f"event section: {self.event_function}, value {self.event_value_m:g} m, "
+                    f"while the {self.support_side} leg is the support leg (once per stride "
+                    f"of {self.steps_per_stride} steps), z interpolated linearly between the "
+                    "1 ms plant samples at the crossing; " + coordinates + "; the runs start "
+                    f"{self.restart_lead_s:g} s before the walk's crossing from the walk's own "
+                    "Context (controller and gait-state memory), the perturbation written into "
+                    "the plant state there; the multipliers are those of the map restricted to "
+                    "the section's tangent space (least squares over the crossings in the "
+                    "run's own stride and one stride later)")
         return (f"{self.delay_s:.3f} s after the gait-state update (t1) that exchanges the legs "
                 f"with the {self.support_side} leg becoming the support leg, every "
                 f"{self.steps_per_stride}nd exchange (one stride = {self.steps_per_stride} "
-                "steps); z = the support foot's height and pitch, the 17 joint angles, the "
-                "support foot's forward, vertical and pitch velocities and the 17 joint "
-                "rates (the forward position left out; the base follows from the support "
-                "foot); the controller's and gait-state system's memory at the section are the "
-                "walk's own (set at the exchange), not perturbed")
+                "steps); " + coordinates + "; the controller's and gait-state system's memory "
+                "at the section are the walk's own (set at the exchange), not perturbed")
 
 
 def _scenario_for_stability(scenario):
@@ -280,8 +368,9 @@ def _scenario_for_stability(scenario):
 class WalkerStrideMap:
     """The stride map of one scenario in this process: a built diagram and the section state."""
 
-    def __init__(self, scenario, *, warmup_strides: int, section_delay_s: float = 0.15,
-                 max_stride_s: float = 3.0):
+    def __init__(self, scenario, *, warmup_strides: int, section: str = "delay",
+                 section_delay_s: float = 0.15, event_value_m: float = 0.0,
+                 restart_lead_s: float = 0.03, max_stride_s: float = 3.0):
         from pydrake.systems.analysis import Simulator
 
         from diagrams.walking import build_walking_diagram
@@ -299,9 +388,17 @@ class WalkerStrideMap:
         self.period = self.handles.gait_state.params.period
         self.offset = self.handles.gait_state.update_offset
         self.support_side = self.scenario.gait.initial_support_side
-        # The section's delay after the exchange: a whole number of gait periods.
-        self.delay_updates = max(0, int(round(section_delay_s / self.period)))
+        if section not in SECTION_KINDS:
+            raise ValueError(f"section must be one of {SECTION_KINDS}, got {section!r}")
+        self.kind = section
+        self.dt = self.plant.time_step()
+        # The section's delay after the exchange: a whole number of gait periods (the event
+        # section starts its search just after the exchange).
+        self.delay_updates = (max(0, int(round(section_delay_s / self.period)))
+                              if section == "delay" else 0)
         self.section_delay_s = self.delay_updates * self.period
+        self.event_value_m = float(event_value_m)
+        self.restart_lead_samples = max(1, int(round(restart_lead_s / self.dt)))
         self.max_stride_s = float(max_stride_s)
         self.steps_per_stride = 2
         self.slope = self.scenario.ground_slope_rad
@@ -319,15 +416,24 @@ class WalkerStrideMap:
             coordinates=tuple(["support_foot_z", "support_foot_pitch"] + names[3:]
                               + ["support_foot_vx", "support_foot_vz", "support_foot_wy"]
                               + v_names[3:]),
-            delay_s=self.section_delay_s)
+            kind=section, delay_s=self.section_delay_s if section == "delay" else 0.0,
+            event_value_m=self.event_value_m,
+            restart_lead_s=self.restart_lead_samples * self.dt if section == "event" else 0.0)
+        # What the last run_from_section saw: times of its crossings and closing exchange.
+        self.last_run = {}
         self.simulator.Initialize()
         # Warm-up: the steady walk up to the section that closes stride warmup_strides.
         if not self._advance_strides(warmup_strides):
             raise RuntimeError(f"the walk did not reach {warmup_strides} strides "
                                f"(fell or stopped at {self.root.get_time():.3f} s)")
-        self.section_time = self.root.get_time()
-        self.snapshot = self.root.Clone()
-        self.z_star = self.section_state()
+        if section == "event":
+            self._place_event_restart()
+        else:
+            self.section_time = self.root.get_time()
+            self.restart_time = self.section_time
+            self.snapshot = self.root.Clone()
+            self.z_star = self.section_state()
+            self.gradient = None
 
     @property
     def dimension(self) -> int:
@@ -411,17 +517,156 @@ class WalkerStrideMap:
         self.plant.SetVelocities(self.plant_context, self.instance, v)
 
     def run_from_section(self, delta: np.ndarray) -> np.ndarray:
-        """P(z* + delta): one stride from the perturbed section state (NaN if it fails)."""
+        """P(z* + delta): one stride from the perturbed section state (NaN if it fails).
+
+        The event section returns [z_s, z_e] (2 x 39 values): the crossing of
+        the run's own stride and the next one (:meth:`_run_event`).
+        """
         from pydrake.systems.analysis import InitializeParams
 
+        if self.kind == "event":
+            return self._run_event(delta)
         self.root.SetTimeStateAndParametersFrom(self.snapshot)
         delta = np.asarray(delta, dtype=float)
         if np.any(delta != 0.0):
             self.set_section_state(self.z_star + delta)
         self.simulator.Initialize(InitializeParams(suppress_initialization_events=True))
         if not self._advance_strides(1):
+            self.last_run = {}
             return np.full(self.dimension, np.nan)
+        self.last_run = {"t_end": self.root.get_time(), "t1_close": self._report().t1}
         return self.section_state()
+
+    # ------------------------------------------------------- the event section
+    def event_value(self) -> float:
+        """g of the current context: base x - support foot x - event_value_m [m]."""
+        q0 = self.plant.GetPositions(self.plant_context, self.instance)[0]
+        p, _, _ = self._foot_pose_velocity()
+        return float(q0 - p[0] - self.event_value_m)
+
+    def _advance_sample(self) -> None:
+        # To the next plant sample: a quarter plant step before the next plant update (the
+        # gait-state updates are half a step after the plant's; nothing happens here).
+        j = int(round(self.root.get_time() / self.dt - 0.75)) + 1
+        self.simulator.AdvanceTo((j + 0.75) * self.dt)
+
+    # Within this distance before the section [m] z is computed at every sample (it is needed
+    # at the two samples around the crossing only; g alone elsewhere).
+    _Z_WINDOW_M = 0.02
+
+    def _decision(self, report) -> tuple:
+        """What the controller takes from the gait-state system's decisions (not its values)."""
+        return (report.exchange_count, report.support_side, bool(report.toe_pivot))
+
+    def _event_run(self, *, until_start: bool):
+        """From the current context: the next upward crossing(s) of g; None if it fails.
+
+        Returns (z_s, t_s) when until_start, else (z_s, t_s, z_e, t_e): z_s the
+        first crossing, with no exchange before it, z_e the first crossing after
+        the stride's two exchanges, with the support leg back on its side.
+        ``last_run["decisions"]`` lists the gait-state updates (their index on the
+        gait grid) at which a decision the controller uses changed (an exchange,
+        the support side, the toe pivot), up to the closing crossing.
+        """
+        report = self._report()
+        start_count = report.exchange_count
+        decision = self._decision(report)
+        decisions = []
+        g_before, t_before = self.event_value(), self.root.get_time()
+        if g_before >= 0.0:
+            return None  # already past the section: the perturbation moved it past the start
+        z_before = self.section_state()
+        limit = t_before + self.max_stride_s + self.restart_lead_samples * self.dt
+        start = None
+        while self.root.get_time() < limit:
+            self._advance_sample()
+            report = self._report()
+            if report.state == "fallen":
+                return None
+            now = self._decision(report)
+            if now != decision:
+                decisions.append((int(round((report.time - self.offset) / self.period)),) + now)
+                decision = now
+            g, t = self.event_value(), self.root.get_time()
+            z = self.section_state() if g > -self._Z_WINDOW_M else None
+            if g_before < 0.0 <= g:
+                if z_before is None:
+                    raise RuntimeError("the section was crossed faster than the z window allows")
+                exchanges = report.exchange_count - start_count
+                s, z_cross = interpolated_crossing(g_before, g, z_before, z)
+                t_cross = t_before + s * (t - t_before)
+                if start is None and exchanges == 0:
+                    start = (z_cross, t_cross)
+                    if until_start:
+                        return start
+                elif start is None:
+                    return None  # an exchange before the section: not this stride's crossing
+                elif exchanges >= self.steps_per_stride:
+                    if exchanges != self.steps_per_stride or report.support_side != self.support_side:
+                        return None
+                    self.last_run = {"t_start": start[1], "t_end": t_cross, "t1_close": report.t1,
+                                     "decisions": decisions}
+                    return start + (z_cross, t_cross)
+            g_before, z_before, t_before = g, z, t
+        return None
+
+    def _place_event_restart(self) -> None:
+        """After the warm-up's closing exchange: the walk's crossing, the restart sample before it."""
+        exchange = self.root.Clone()
+        exchange_time = self.root.get_time()
+        found = self._event_run(until_start=True)
+        if found is None:
+            raise RuntimeError(f"the walk did not cross the event section after the exchange at "
+                               f"{exchange_time:.3f} s")
+        crossing_time = found[1]
+        # The sample just before the crossing, then restart_lead_samples earlier (not before the
+        # exchange: the section's search starts there).
+        j_before = math.floor(crossing_time / self.dt - 0.75)
+        j_exchange = int(round(exchange_time / self.dt - 0.75))
+        j_restart = max(j_exchange, j_before - self.restart_lead_samples + 1)
+        from pydrake.systems.analysis import InitializeParams
+
+        self.root.SetTimeStateAndParametersFrom(exchange)
+        self.simulator.Initialize(InitializeParams(suppress_initialization_events=True))
+        self.simulator.AdvanceTo((j_restart + 0.75) * self.dt)
+        self.restart_time = self.root.get_time()
+        self.snapshot = self.root.Clone()
+        self.simulator.Initialize(InitializeParams(suppress_initialization_events=True))
+        z_star, self.section_time = self._event_run(until_start=True)
+        self.z_star = z_star
+        self.gradient = self.event_gradient()
+
+    def event_gradient(self, step: float = 1e-6) -> np.ndarray:
+        """dg/dz at z* (kinematics only, central differences): the section's normal in z."""
+        gradient = np.zeros(self.dimension)
+        for i in range(self.dimension):
+            values = []
+            for sign in (+1.0, -1.0):
+                self.root.SetTimeStateAndParametersFrom(self.snapshot)
+                z = self.z_star.copy()
+                z[i] += sign * step
+                self.set_section_state(z)
+                values.append(self.event_value())
+            gradient[i] = (values[0] - values[1]) / (2 * step)
+        self.root.SetTimeStateAndParametersFrom(self.snapshot)
+        return gradient
+
+    def _run_event(self, delta: np.ndarray) -> np.ndarray:
+        """[z_s, z_e] from the restart sample with the perturbation delta (NaN if it fails)."""
+        from pydrake.systems.analysis import InitializeParams
+
+        self.root.SetTimeStateAndParametersFrom(self.snapshot)
+        delta = np.asarray(delta, dtype=float)
+        if np.any(delta != 0.0):
+            # The perturbation in z's coordinates, applied to the plant state at the restart
+            # sample (the support foot kept in place).
+            self.set_section_state(self.section_state() + delta)
+        self.simulator.Initialize(InitializeParams(suppress_initialization_events=True))
+        self.last_run = {}
+        found = self._event_run(until_start=False)
+        if found is None:
+            return np.full(2 * self.dimension, np.nan)
+        return np.concatenate([found[0], found[2]])
 
 
 @dataclass(frozen=True)
@@ -433,32 +678,52 @@ class StrideTask:
     section_delay_s: float
     max_stride_s: float
     deltas: tuple
+    # The section (SectionDefinition's fields of the same names).
+    section: str = "delay"
+    event_value_m: float = 0.0
+    restart_lead_s: float = 0.03
 
 
 def run_stride_task(task: StrideTask) -> dict:
     """Worker: build the diagram, walk to the section, run each perturbation; plain results."""
+    from diagrams.cli import quiet_drake_notices
     from diagrams.scenario import load_scenario_from_string
 
+    quiet_drake_notices()
     wall0 = time.perf_counter()
     stride_map = WalkerStrideMap(load_scenario_from_string(task.scenario_yaml),
                                  warmup_strides=task.warmup_strides,
+                                 section=task.section,
                                  section_delay_s=task.section_delay_s,
+                                 event_value_m=task.event_value_m,
+                                 restart_lead_s=task.restart_lead_s,
                                  max_stride_s=task.max_stride_s)
     warmup_s = time.perf_counter() - wall0
-    results = [stride_map.run_from_section(delta).tolist() for delta in task.deltas]
+    results, run_times = [], []
+    for delta in task.deltas:
+        results.append(stride_map.run_from_section(delta).tolist())
+        run_times.append(dict(stride_map.last_run))
+    gradient = stride_map.gradient
     return {"z_star": stride_map.z_star.tolist(), "section_time_s": stride_map.section_time,
+            "restart_time_s": stride_map.restart_time,
+            "gradient": None if gradient is None else gradient.tolist(),
+            "run_times": run_times,
             "coordinates": list(stride_map.section.coordinates),
             "section": stride_map.section.describe(),
+            "section_fields": dataclasses.asdict(stride_map.section),
             "section_delay_s": stride_map.section_delay_s, "results": results,
             "warmup_wall_s": warmup_s, "wall_s": time.perf_counter() - wall0}
 
 
 def walker_batch_map(scenario, *, warmup_strides: int, section_delay_s: float,
-                     max_stride_s: float, workers: int, mapper=None, info: dict | None = None):
+                     max_stride_s: float, workers: int, mapper=None, info: dict | None = None,
+                     section: str = "delay", event_value_m: float = 0.0,
+                     restart_lead_s: float = 0.03, finished: list | None = None):
     """A batch stride map for floquet_multipliers: splits the deltas over `workers` tasks.
 
     mapper(function, payloads) -> results in order (default: map_engine on a
-    LocalCluster of `workers` processes). info,
+    LocalCluster of `workers` processes; finished, if given, receives each
+    task's output as it ends). info,
     if given, receives the section, z*, the section time and per-task wall times.
     """
     from diagrams.scenario import dump_scenario
@@ -469,10 +734,12 @@ def walker_batch_map(scenario, *, warmup_strides: int, section_delay_s: float,
         chunks = [tuple(np.asarray(d).tolist() for d in deltas[i::workers])
                   for i in range(workers)]
         chunks = [c for c in chunks if c]
-        tasks = [StrideTask(text, warmup_strides, section_delay_s, max_stride_s, c)
+        tasks = [StrideTask(text, warmup_strides, section_delay_s, max_stride_s, c,
+                            section=section, event_value_m=event_value_m,
+                            restart_lead_s=restart_lead_s)
                  for c in chunks]
         if mapper is None:
-            outputs = map_engine(run_stride_task, tasks, workers=workers)
+            outputs = map_engine(run_stride_task, tasks, workers=workers, finished=finished)
         else:
             outputs = mapper(run_stride_task, tasks)
         z_stars = [np.array(o["z_star"]) for o in outputs]
@@ -485,12 +752,126 @@ def walker_batch_map(scenario, *, warmup_strides: int, section_delay_s: float,
                 results[w + j * len(chunks)] = np.array(r)
         if info is not None:
             info.update(z_star=z_stars[0], section_time_s=outputs[0]["section_time_s"],
+                        restart_time_s=outputs[0]["restart_time_s"],
+                        gradient=outputs[0]["gradient"],
+                        section_fields=outputs[0]["section_fields"],
                         coordinates=outputs[0]["coordinates"], section=outputs[0]["section"],
                         task_wall_s=[o["wall_s"] for o in outputs],
                         warmup_wall_s=[o["warmup_wall_s"] for o in outputs])
         return results
 
     return batch
+
+
+@dataclass(frozen=True)
+class ColumnTask:
+    """One worker's share of the event section's columns (small and picklable)."""
+
+    scenario_yaml: str
+    warmup_strides: int
+    max_stride_s: float
+    event_value_m: float
+    restart_lead_s: float
+    # Section coordinates (indices into z) whose columns this worker computes.
+    columns: tuple
+    # First step of each column, the smallest step, the division factor (decision_clean_column).
+    size: float
+    min_size: float
+    shrink: float
+    # Also the runs at half the step found.
+    halving: bool
+
+
+def run_column_task(task: ColumnTask) -> dict:
+    """Worker: build the diagram, walk to the event section, decision-clean columns."""
+    from diagrams.cli import quiet_drake_notices
+    from diagrams.scenario import load_scenario_from_string
+
+    quiet_drake_notices()
+    wall0 = time.perf_counter()
+    stride_map = WalkerStrideMap(load_scenario_from_string(task.scenario_yaml),
+                                 warmup_strides=task.warmup_strides, section="event",
+                                 event_value_m=task.event_value_m,
+                                 restart_lead_s=task.restart_lead_s,
+                                 max_stride_s=task.max_stride_s)
+    warmup_s = time.perf_counter() - wall0
+    runs = 0
+
+    def run(delta):
+        nonlocal runs
+        runs += 1
+        result = stride_map.run_from_section(delta)
+        return result, tuple(stride_map.last_run.get("decisions", ("failed",)))
+
+    p_star, reference = run(np.zeros(stride_map.dimension))
+    reference_times = dict(stride_map.last_run)
+    records = [decision_clean_column(run, i, stride_map.dimension, size=task.size,
+                                     min_size=task.min_size, reference=reference,
+                                     shrink=task.shrink, halving=task.halving)
+               for i in task.columns]
+    return {"z_star": stride_map.z_star.tolist(), "p_star": np.asarray(p_star).tolist(),
+            "section_time_s": stride_map.section_time, "restart_time_s": stride_map.restart_time,
+            "stride_end_s": reference_times.get("t_end"),
+            "reference_decisions": [list(d) for d in reference],
+            "gradient": stride_map.gradient.tolist(),
+            "coordinates": list(stride_map.section.coordinates),
+            "section": stride_map.section.describe(),
+            "section_fields": dataclasses.asdict(stride_map.section),
+            "records": records, "runs": runs,
+            "warmup_wall_s": warmup_s, "wall_s": time.perf_counter() - wall0}
+
+
+def walker_event_columns(scenario, *, warmup_strides: int, max_stride_s: float,
+                         event_value_m: float, restart_lead_s: float, size: float,
+                         min_size: float, shrink: float, halving: bool, workers: int,
+                         mapper=None, finished: list | None = None, dimension: int = 39) -> dict:
+    """The event section's decision-clean columns over `workers` tasks; returns the merged output.
+
+    mapper(function, payloads) -> outputs in order (default: map_engine);
+    finished, if given, receives each task's output as the mapper returns it
+    (what an interrupted caller can still write).
+    """
+    from diagrams.scenario import dump_scenario
+
+    text = dump_scenario(_scenario_for_stability(scenario))
+    chunks = [tuple(range(i, dimension, workers)) for i in range(workers)]
+    tasks = [ColumnTask(text, warmup_strides, max_stride_s, event_value_m, restart_lead_s,
+                        c, size, min_size, shrink, halving) for c in chunks if c]
+    if mapper is None:
+        outputs = map_engine(run_column_task, tasks, workers=workers, finished=finished)
+    else:
+        outputs = mapper(run_column_task, tasks)
+    return merge_column_outputs(outputs)
+
+
+def merge_column_outputs(outputs) -> dict:
+    """The workers' outputs as one (their fixed points compared: the walk is reproducible)."""
+    outputs = [o for o in outputs if o is not None]
+    first = outputs[0]
+    for other in outputs[1:]:
+        if other["z_star"] != first["z_star"] or other["p_star"] != first["p_star"]:
+            raise RuntimeError("workers reached different section states: the walk is not "
+                               "reproducible")
+    merged = {k: v for k, v in first.items() if k not in ("records", "runs", "wall_s",
+                                                          "warmup_wall_s")}
+    merged["records"] = sorted((r for o in outputs for r in o["records"]),
+                               key=lambda r: r["index"])
+    merged["runs"] = sum(o["runs"] for o in outputs)
+    merged["task_wall_s"] = [o["wall_s"] for o in outputs]
+    merged["warmup_wall_s"] = [o["warmup_wall_s"] for o in outputs]
+    return merged
+
+
+def event_section_estimate(merged: dict, *, half: bool = False) -> dict:
+    """Multipliers of the event section's map from merged column outputs (h_i, or h_i / 2)."""
+    n = len(merged["coordinates"])
+    J = jacobian_from_columns(merged["records"], n, half=half)
+    section = section_map_jacobian(J[:n], J[n:], merged["gradient"])
+    return {"jacobian_start": J[:n], "jacobian_end": J[n:], "jacobian": section["A"],
+            "residual": section["residual"], "off_section": section["off_section"],
+            "start_singular_values": section["start_singular_values"],
+            "multipliers": multipliers_of(section["A"]),
+            "clean": all((r["half"] if half else r)["clean"] for r in merged["records"])}
 
 
 def walker_scales(coordinates) -> np.ndarray:

@@ -1,13 +1,20 @@
 """vls-stability: Floquet multipliers of a scenario's walk (stride map, central differences).
 
-    vls-stability --scenario NAME --out DIR [--perturbation H] [--halving]
-                  [--warmup-strides N] [--section-delay S] [--workers N] [--force]
+    vls-stability --scenario NAME --out DIR [--section {event,delay}] [--perturbation H]
+                  [--halving] [--warmup-strides N] [--section-value M] [--restart-lead S]
+                  [--min-perturbation H] [--section-delay S] [--workers N] [--force]
 
 Walks the scenario to the Poincare section closing stride N (the steady walk,
 its section state is the fixed point estimate z*), runs one stride from z* +-
 H e_i for each of the 39 section coordinates (diagrams/stability.py; the runs
 are spread over --workers processes, each building its own diagram), and
-writes into DIR (built in a temporary sibling folder, renamed at the end):
+writes into DIR (built in a temporary sibling folder, renamed at the end).
+
+Sections (docs/stability.md): ``event`` (the base crossing the support foot's
+forward position plus --section-value, located between the 1 ms plant
+samples; the columns are decision-clean: each step is divided by 4 until the
+perturbed strides take the same gait-state decisions as the unperturbed one)
+and ``delay`` (--section-delay after the exchange; fixed steps).
 
 - ``stability.json``: ``floquet_multipliers`` ([re, im] pairs, by decreasing
   modulus), ``floquet_max_abs``, ``stable``, ``perturbation_size``, the
@@ -16,6 +23,11 @@ writes into DIR (built in a temporary sibling folder, renamed at the end):
   ``multiplier_change_at_half_perturbation`` (largest distance between the two
   sets matched one to one);
 - ``multipliers.png``: the multipliers against the unit circle.
+
+Ctrl-C or SIGTERM: exit 130 with one line; the tasks that had finished (each
+worker's share of the columns) are written to ``stability.json`` with
+``"interrupted": true`` and no multipliers (a Jacobian needs every column);
+when none had finished, nothing is written.
 
 ``--force`` replaces only a folder this project wrote (diagrams/output.py).
 
@@ -33,6 +45,8 @@ from pathlib import Path
 
 import numpy as np
 
+from diagrams.cli import exit_on_interrupt
+
 
 class CliError(Exception):
     """Bad input: one line, exit 2."""
@@ -44,9 +58,20 @@ def _parse(argv):
     parser = OneLineArgumentParser(prog="vls-stability", description=__doc__.split("\n")[0])
     parser.add_argument("--scenario", default="default", help="scenario name or YAML file")
     parser.add_argument("--out", required=True, help="output folder")
-    parser.add_argument("--perturbation", type=float, default=1.0e-2,
+    parser.add_argument("--section", choices=("event", "delay"), default="event",
+                        help="event: the base crossing the support foot (default); delay: a "
+                             "fixed time after the exchange")
+    parser.add_argument("--perturbation", type=float, default=None,
                         help="central-difference step H, in the coordinates' units "
-                             "(m, rad, m/s, rad/s); default 0.01")
+                             "(m, rad, m/s, rad/s); the first step of each column for the "
+                             "event section (default 1e-3), the step for delay (0.01)")
+    parser.add_argument("--min-perturbation", type=float, default=1.0e-6,
+                        help="event: the smallest step a column may shrink to (default 1e-6)")
+    parser.add_argument("--section-value", type=float, default=0.0,
+                        help="event: base x - support foot x at the section [m] (default 0)")
+    parser.add_argument("--restart-lead", type=float, default=0.03,
+                        help="event: the runs start this long before the crossing [s] "
+                             "(default 0.03)")
     parser.add_argument("--halving", action="store_true",
                         help="also run at H/2 and report how much the multipliers change")
     parser.add_argument("--warmup-strides", type=int, default=10,
@@ -73,8 +98,16 @@ def _check(args):
         scenario = load_scenario(args.scenario)
     except ScenarioError as e:
         raise CliError(str(e)) from None
+    if args.perturbation is None:
+        args.perturbation = 1.0e-3 if args.section == "event" else 1.0e-2
     if not (args.perturbation > 0 and math.isfinite(args.perturbation)):
         raise CliError("--perturbation must be > 0")
+    if not (0 < args.min_perturbation <= args.perturbation):
+        raise CliError("--min-perturbation must be > 0 and <= --perturbation")
+    if not math.isfinite(args.section_value):
+        raise CliError("--section-value must be finite")
+    if not (0 < args.restart_lead <= 0.2):
+        raise CliError("--restart-lead must be in (0, 0.2] s")
     if args.warmup_strides < 1:
         raise CliError("--warmup-strides must be >= 1")
     if not (args.section_delay >= 0 and math.isfinite(args.section_delay)):
@@ -132,23 +165,171 @@ def run(args) -> int:
         raise
 
 
-def _run(args, scenario, output) -> int:
-    out = output.target
+def _mapper(args, finished):
+    if not args.scheduler:
+        return None
+    from diagrams.stability import map_engine
+
+    def mapper(function, payloads):
+        return map_engine(function, payloads, scheduler=args.scheduler, finished=finished)
+    return mapper
+
+
+def _common(args, scenario) -> dict:
     from diagrams.scenario import scenario_as_dict
+
+    return {"scenario": scenario.name,
+            "perturbation_units": "the coordinate's own: m, rad, m/s, rad/s",
+            "scenario_values": scenario_as_dict(scenario)}
+
+
+def _write(output, result, sets) -> None:
+    with output as tmp:
+        (tmp / "stability.json").write_text(json.dumps(result, indent=2) + "\n")
+        sets = {label: values for label, values in sets.items() if values is not None}
+        if sets:
+            _figure(tmp / "multipliers.png", sets)
+
+
+def _interrupted(args, scenario, output, finished, wall0) -> int:
+    """Ctrl-C / SIGTERM: the finished tasks' raw columns, no multipliers; or nothing."""
+    from diagrams.cli import INTERRUPTED_EXIT_STATUS
+
+    if not finished:
+        raise KeyboardInterrupt  # exit_on_interrupt: one line, nothing written
+    result = _common(args, scenario)
+    result.update(interrupted=True, section_kind=args.section,
+                  perturbation_size=args.perturbation,
+                  floquet_multipliers=None, floquet_max_abs=None, stable=None,
+                  note="interrupted: only the tasks listed finished; a Jacobian needs every "
+                       "column, so no multipliers",
+                  finished_tasks=[{k: v for k, v in o.items()} for o in finished],
+                  wall_s=time.perf_counter() - wall0,
+                  command=" ".join(["vls-stability"] + sys.argv[1:]))
+    _write(output, result, {})
+    print(f"error: interrupted; the {len(finished)} finished task(s) are written to "
+          f"{output.target / 'stability.json'}", file=sys.stderr)
+    return INTERRUPTED_EXIT_STATUS
+
+
+def _run(args, scenario, output) -> int:
+    wall0 = time.perf_counter()
+    finished = []
+    try:
+        if args.section == "event":
+            return _run_event(args, scenario, output, finished, wall0)
+        return _run_delay(args, scenario, output, finished, wall0)
+    except KeyboardInterrupt:
+        return _interrupted(args, scenario, output, finished, wall0)
+
+
+def _run_event(args, scenario, output, finished, wall0) -> int:
+    from diagrams.stability import (
+        event_section_estimate, multiplier_change, walker_event_columns)
+
+    print(f"vls-stability: event section, 39 decision-clean columns from H = "
+          f"{args.perturbation:g} (down to {args.min_perturbation:g})"
+          f"{' and at half their steps' if args.halving else ''} on {args.workers} workers "
+          f"after {args.warmup_strides} strides of warm-up", file=sys.stderr, flush=True)
+    merged = walker_event_columns(
+        scenario, warmup_strides=args.warmup_strides, max_stride_s=args.max_stride,
+        event_value_m=args.section_value, restart_lead_s=args.restart_lead,
+        size=args.perturbation, min_size=args.min_perturbation, shrink=4.0,
+        halving=args.halving, workers=args.workers, mapper=_mapper(args, finished),
+        finished=finished)
+    estimate = event_section_estimate(merged)
+    z_star, p_star = np.asarray(merged["z_star"]), np.asarray(merged["p_star"])
+    fields = merged["section_fields"]
+    records = merged["records"]
+    multipliers = estimate["multipliers"]
+    result = _common(args, scenario)
+    result.update({
+        "section_kind": "event",
+        "perturbation_size": args.perturbation,
+        "min_perturbation_size": args.min_perturbation,
+        "difference_scheme": "central, decision-clean per column: (P(z*+h_i e_i) - "
+                             "P(z*-h_i e_i)) / 2h_i, h_i = H / 4^k with the smallest k for "
+                             "which both runs take the unperturbed run's gait-state decisions "
+                             "(exchanges, support side, toe pivot, at the same update)",
+        "section": {
+            "definition": merged["section"],
+            "function": "base_x - support_foot_x - value [m], crossed upward",
+            "value_m": fields["event_value_m"],
+            "support_side": fields["support_side"],
+            "interpolation": "linear in z between the plant samples around the crossing",
+            "coordinates": merged["coordinates"],
+            "section_time_s": merged["section_time_s"],
+            "restart_time_s": merged["restart_time_s"],
+            "restart_lead_s": fields["restart_lead_s"],
+            "stride_end_s": merged["stride_end_s"],
+            "gradient": merged["gradient"],
+            "warmup_strides": args.warmup_strides,
+            "reference_decisions": merged["reference_decisions"],
+            "jacobian_restriction": "A (B^T DS) = B^T DE by least squares, B an orthonormal "
+                                    "basis of the section's tangent space (gradient . B = 0), "
+                                    "DS / DE the columns of the crossing in the run's own "
+                                    "stride / one stride later",
+        },
+        "fixed_point": z_star.tolist(),
+        "return_residual_max_abs": float(np.abs(p_star - z_star).max()),
+        "columns": [{"coordinate": merged["coordinates"][r["index"]], "h": r["h"],
+                     "clean": r["clean"], "tried": r["tried"],
+                     **({"half_h": r["half"]["h"], "half_clean": r["half"]["clean"]}
+                        if "half" in r else {})} for r in records],
+        "all_columns_clean": estimate["clean"],
+        "restriction_residual": estimate["residual"],
+        "jacobian": estimate["jacobian"].tolist(),
+        "jacobian_start": estimate["jacobian_start"].tolist(),
+        "jacobian_end": estimate["jacobian_end"].tolist(),
+        "floquet_multipliers": _pairs(multipliers),
+        "floquet_max_abs": float(np.abs(multipliers).max()),
+        "stable": bool(np.abs(multipliers).max() < 1.0),
+        "runs": merged["runs"],
+    })
+    sets = {f"h_i from H = {args.perturbation:g}": multipliers}
+    if args.halving:
+        half = event_section_estimate(merged, half=True)
+        result["half_perturbation"] = {
+            "perturbation_size": "h_i / 2 per column",
+            "floquet_multipliers": _pairs(half["multipliers"]),
+            "floquet_max_abs": float(np.abs(half["multipliers"]).max()),
+            "all_columns_clean": half["clean"],
+            "restriction_residual": half["residual"],
+            "jacobian": half["jacobian"].tolist(),
+            "jacobian_start": half["jacobian_start"].tolist(),
+            "jacobian_end": half["jacobian_end"].tolist()}
+        # Per column: how much its two parts change from h_i to h_i / 2.
+        for i, column in enumerate(result["columns"]):
+            column["end_change_at_half"] = float(np.abs(
+                estimate["jacobian_end"][:, i] - half["jacobian_end"][:, i]).max())
+            column["start_change_at_half"] = float(np.abs(
+                estimate["jacobian_start"][:, i] - half["jacobian_start"][:, i]).max())
+        result["multiplier_change_at_half_perturbation"] = multiplier_change(
+            multipliers, half["multipliers"])
+        sets["h_i / 2"] = half["multipliers"]
+    result["wall_s"] = time.perf_counter() - wall0
+    result["workers"] = args.workers
+    result["command"] = " ".join(["vls-stability"] + sys.argv[1:])
+    _write(output, result, sets)
+    unclean = [c["coordinate"] for c in result["columns"] if not c["clean"]]
+    text = (f"max |multiplier| {result['floquet_max_abs']:.3f} (event section, "
+            f"{len(records) - len(unclean)}/{len(records)} columns clean)")
+    if "multiplier_change_at_half_perturbation" in result:
+        text += f"; change at h/2: {result['multiplier_change_at_half_perturbation']:.3g}"
+    print(f"{text}; wall {result['wall_s']:.0f} s -> {output.target}")
+    return 0
+
+
+def _run_delay(args, scenario, output, finished, wall0) -> int:
     from diagrams.stability import (
         floquet_multipliers_at_sizes, multiplier_change, walker_batch_map)
 
-    wall0 = time.perf_counter()
+    out = output.target
     info = {}
-    mapper = None
-    if args.scheduler:
-        from diagrams.stability import map_engine
-
-        def mapper(function, payloads):
-            return map_engine(function, payloads, scheduler=args.scheduler)
     batch = walker_batch_map(scenario, warmup_strides=args.warmup_strides,
                              section_delay_s=args.section_delay, max_stride_s=args.max_stride,
-                             workers=args.workers, mapper=mapper, info=info)
+                             workers=args.workers, mapper=_mapper(args, finished), info=info,
+                             finished=finished)
     dimension = 39
     sizes = [args.perturbation] + ([args.perturbation / 2] if args.halving else [])
     print(f"vls-stability: {len(sizes) * (2 * dimension + 1)} one-stride runs at H = "
@@ -157,10 +338,10 @@ def _run(args, scenario, output) -> int:
     estimates = floquet_multipliers_at_sizes(batch, dimension, sizes)
     z_star = np.asarray(info["z_star"])
     first = estimates[0]
-    result = {
-        "scenario": scenario.name,
+    result = _common(args, scenario)
+    result.update({
+        "section_kind": "delay",
         "perturbation_size": sizes[0],
-        "perturbation_units": "the coordinate's own: m, rad, m/s, rad/s",
         "difference_scheme": "central: (P(z*+H e_i) - P(z*-H e_i)) / 2H",
         "section": {
             "definition": info["section"],
@@ -174,8 +355,7 @@ def _run(args, scenario, output) -> int:
         "failed_runs": first["failed_runs"],
         "jacobian": first["jacobian"].tolist(),
         "floquet_multipliers": None, "floquet_max_abs": None, "stable": None,
-        "scenario_values": scenario_as_dict(scenario),
-    }
+    })
     if first["multipliers"] is not None:
         result["floquet_multipliers"] = _pairs(first["multipliers"])
         result["floquet_max_abs"] = float(np.abs(first["multipliers"]).max())
@@ -196,13 +376,7 @@ def _run(args, scenario, output) -> int:
     result["wall_s"] = time.perf_counter() - wall0
     result["workers"] = args.workers
     result["command"] = " ".join(["vls-stability"] + sys.argv[1:])
-
-    with output as tmp:
-        (tmp / "stability.json").write_text(json.dumps(result, indent=2) + "\n")
-        sets = {f"H = {h:g}": e["multipliers"] for h, e in zip(sizes, estimates)
-                if e["multipliers"] is not None}
-        if sets:
-            _figure(tmp / "multipliers.png", sets)
+    _write(output, result, {f"H = {h:g}": e["multipliers"] for h, e in zip(sizes, estimates)})
     if result["floquet_max_abs"] is None:
         print(f"error: {len(first['failed_runs'])} perturbed strides failed; "
               f"partial results in {out}", file=sys.stderr)
@@ -214,6 +388,7 @@ def _run(args, scenario, output) -> int:
     return 0
 
 
+@exit_on_interrupt
 def main(argv=None) -> int:
     args = _parse(argv)
     try:

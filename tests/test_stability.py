@@ -252,7 +252,8 @@ def test_stability_json_and_figure_from_a_known_map(tmp_path, monkeypatch):
 
     monkeypatch.setattr(stability, "walker_batch_map", fake_batch_map)
     out = tmp_path / "stab"
-    args = cli._parse(["--out", str(out), "--halving", "--perturbation", "0.02"])
+    args = cli._parse(["--out", str(out), "--section", "delay", "--halving",
+                       "--perturbation", "0.02"])
     assert cli.run(args) == 0
     data = json.loads((out / "stability.json").read_text())
     multipliers = np.array([complex(re, im) for re, im in data["floquet_multipliers"]])
@@ -267,7 +268,7 @@ def test_stability_json_and_figure_from_a_known_map(tmp_path, monkeypatch):
     assert all(len(pair) == 2 for pair in data["floquet_multipliers"])
     assert (out / "multipliers.png").stat().st_size > 1000
     # --force replaces a folder it wrote.
-    args = cli._parse(["--out", str(out), "--force"])
+    args = cli._parse(["--out", str(out), "--section", "delay", "--force"])
     assert cli.run(args) == 0
     assert "half_perturbation" not in json.loads((out / "stability.json").read_text())
 
@@ -348,3 +349,62 @@ def test_hopf_oscillator_section_multipliers_are_known(lead_samples):
         assert estimate["residual"] < 5e-3
     # The halving check of the issue: 5e-7 here.
     assert multiplier_change(estimates[0]["multipliers"], estimates[1]["multipliers"]) < 1e-5
+
+
+def test_decision_clean_columns_step_inside_the_smooth_piece():
+    # A map with a jump of 0.2 where a decision changes, 3e-4 from z* along
+    # coordinate 0: central differences at 0.01 measure the jump / 2h; the
+    # decision-clean column shrinks the step until no decision changes, and
+    # gives the smooth piece's Jacobian (and the multipliers), at h and at h/2.
+    from diagrams.stability import decision_clean_column, jacobian_from_columns
+
+    A = np.array([[0.5, 0.4, 0.0], [-0.3, 0.6, 0.1], [0.0, 0.2, -0.4]])
+
+    def run(delta):
+        z = np.asarray(delta)
+        decision = bool(z[0] > 3e-4)
+        return A @ z + (z @ z) * np.array([1.0, -2.0, 0.5]) + 0.2 * decision, (decision,)
+
+    reference = run(np.zeros(3))[1]
+    records = [decision_clean_column(run, i, 3, size=0.01, min_size=1e-6, reference=reference,
+                                     halving=True) for i in range(3)]
+    assert [r["h"] for r in records] == [0.01 / 64, 0.01, 0.01]
+    assert records[0]["tried"][0] == {"h": 0.01, "clean": False}
+    assert all(r["clean"] and r["half"]["clean"] for r in records)
+    for half in (False, True):
+        J = jacobian_from_columns(records, 3, half=half)
+        np.testing.assert_allclose(J, A, atol=1e-12)  # the even terms cancel exactly
+    plain = floquet_multipliers(_batch_of(lambda z: run(z)[0], np.zeros(3)), 3, h=0.01)
+    assert plain["jacobian"][0, 0] == pytest.approx(0.5 + 0.2 / 0.02)
+    # No clean step above min_size: the column is kept and marked.
+    stuck = decision_clean_column(run, 0, 3, size=0.01, min_size=1e-3, reference=reference)
+    assert not stuck["clean"] and stuck["h"] == 0.01 / 4 and len(stuck["tried"]) == 2
+
+
+def test_walker_event_section_lies_on_the_crossing_and_replays():
+    # The event section of the default walker after one stride: z* is where base x -
+    # right foot x crosses 0 upward (interpolated between the 1 ms samples), the runs
+    # restart 30 ms before it from the walk's Context, and the unperturbed run
+    # crosses at z* again, bit for bit, then closes the stride on the right leg.
+    from diagrams.scenario import load_scenario
+    from diagrams.stability import WalkerStrideMap
+
+    m = WalkerStrideMap(load_scenario("default"), warmup_strides=1, section="event")
+    assert m.section.kind == "event" and m.section.restart_lead_s == pytest.approx(0.03)
+    assert m.section_time - 0.031 < m.restart_time < m.section_time - 0.029
+    # g is linear in nothing, but its value at the interpolated point is second order.
+    m.root.SetTimeStateAndParametersFrom(m.snapshot)
+    m.set_section_state(m.z_star)
+    assert abs(m.event_value()) < 1e-5
+    # The gradient: g changes with the support foot's pitch and the support leg's angles only.
+    names = m.section.coordinates
+    moving = {names[i] for i in np.flatnonzero(np.abs(m.gradient) > 1e-9)}
+    assert moving <= {"support_foot_pitch", "right_hip_q", "right_knee_q", "right_ankle_q"}
+    assert "support_foot_pitch" in moving
+    result = m.run_from_section(np.zeros(m.dimension))
+    np.testing.assert_array_equal(result[:m.dimension], m.z_star)
+    assert m.last_run["t_start"] == m.section_time
+    assert m.last_run["t_end"] > m.section_time + 0.8
+    assert [d[1:] for d in m.last_run["decisions"]][-1] == (m._report().exchange_count, "right",
+                                                           False)
+    assert m._report().support_side == "right"
