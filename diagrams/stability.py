@@ -11,8 +11,24 @@ and its eigenvalues are the Floquet multipliers; the limit cycle is locally
 stable when they all lie inside the unit circle. ``tests/test_stability.py``
 checks it on maps whose multipliers are known in closed form.
 
-The walker's stride map (docs/stability.md)
--------------------------------------------
+The event section (``section="event"``, vls-stability's default)
+-----------------------------------------------------------------
+A hypersurface of the state: g = base x - support (right) foot x - value
+crossed upward, once per stride, z interpolated linearly between the 1 ms
+plant samples around the crossing (:func:`interpolated_crossing`). The runs
+start at a plant sample ``restart_lead_s`` before the walk's crossing, from
+the walk's own Context (all discrete states as the walk had them), the
+perturbation written into the plant state; each run gives the crossing of its
+own stride z_s and of the next z_e, and the map's Jacobian on the section's
+tangent space solves A (B^T DS) = B^T DE (:func:`section_map_jacobian`).
+The walker's map is piecewise smooth (the gait-state system's decisions on
+its 3 ms grid), so each column is decision-clean
+(:func:`decision_clean_column`): its step shrinks until the perturbed runs
+take the unperturbed run's decisions. docs/stability.md has the reasons and
+the measurements.
+
+The delay section (``section="delay"``, the first version)
+----------------------------------------------------------
 Section: ``section_delay_s`` (default 0.15 s, a whole number of gait
 periods) after the gait-state system's update that exchanges the legs and
 makes the scenario's initial support leg the support leg again (every second
