@@ -825,7 +825,11 @@ def run_column_task(task: ColumnTask) -> dict:
                                      min_size=task.min_size, reference=reference,
                                      shrink=task.shrink, halving=task.halving)
                for i in task.columns]
-    return {"z_star": stride_map.z_star.tolist(), "p_star": np.asarray(p_star).tolist(),
+    n = stride_map.dimension
+    return {"z_star": stride_map.z_star.tolist(),
+            # P(z*): the unperturbed run's closing crossing (its own crossing is z*).
+            "p_star": np.asarray(p_star)[n:].tolist(),
+            "z_start_unperturbed": np.asarray(p_star)[:n].tolist(),
             "section_time_s": stride_map.section_time, "restart_time_s": stride_map.restart_time,
             "stride_end_s": reference_times.get("t_end"),
             "reference_decisions": [list(d) for d in reference],

@@ -237,7 +237,17 @@ def _run_event(args, scenario, output, finished, wall0) -> int:
         size=args.perturbation, min_size=args.min_perturbation, shrink=4.0,
         halving=args.halving, workers=args.workers, mapper=_mapper(args, finished),
         finished=finished)
-    estimate = event_section_estimate(merged)
+    try:
+        estimate = event_section_estimate(merged)
+    except (ValueError, np.linalg.LinAlgError) as e:  # a failed run (NaN) in a column
+        result = _common(args, scenario)
+        result.update(section_kind="event", floquet_multipliers=None, floquet_max_abs=None,
+                      stable=None, error=f"no multipliers: {e}", columns_raw=merged,
+                      command=" ".join(["vls-stability"] + sys.argv[1:]))
+        _write(output, result, {})
+        print(f"error: no multipliers ({e}); the columns are in {output.target}",
+              file=sys.stderr)
+        return 1
     z_star, p_star = np.asarray(merged["z_star"]), np.asarray(merged["p_star"])
     fields = merged["section_fields"]
     records = merged["records"]
