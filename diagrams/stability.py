@@ -11,8 +11,8 @@ and its eigenvalues are the Floquet multipliers; the limit cycle is locally
 stable when they all lie inside the unit circle. ``tests/test_stability.py``
 checks it on maps whose multipliers are known in closed form.
 
-The event section (``section="event"``, vls-stability's default)
------------------------------------------------------------------
+The event section (``section="event"``, vls-stability --section event)
+----------------------------------------------------------------------
 A hypersurface of the state: g = base x - support (right) foot x - value
 crossed upward, once per stride, z interpolated linearly between the 1 ms
 plant samples around the crossing (:func:`interpolated_crossing`). The runs
@@ -27,8 +27,8 @@ its 3 ms grid), so each column is decision-clean
 take the unperturbed run's decisions. docs/stability.md has the reasons and
 the measurements.
 
-The delay section (``section="delay"``, the first version)
-----------------------------------------------------------
+The delay section (``section="delay"``, vls-stability's default)
+----------------------------------------------------------------
 Section: ``section_delay_s`` (default 0.15 s, a whole number of gait
 periods) after the gait-state system's update that exchanges the legs and
 makes the scenario's initial support leg the support leg again (every second

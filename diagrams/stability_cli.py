@@ -10,11 +10,11 @@ H e_i for each of the 39 section coordinates (diagrams/stability.py; the runs
 are spread over --workers processes, each building its own diagram), and
 writes into DIR (built in a temporary sibling folder, renamed at the end).
 
-Sections (docs/stability.md): ``event`` (the base crossing the support foot's
+Sections (docs/stability.md): ``delay`` (the default: --section-delay after
+the exchange; fixed steps) and ``event`` (the base crossing the support foot's
 forward position plus --section-value, located between the 1 ms plant
 samples; the columns are decision-clean: each step is divided by 4 until the
-perturbed strides take the same gait-state decisions as the unperturbed one)
-and ``delay`` (--section-delay after the exchange; fixed steps).
+perturbed strides take the same gait-state decisions as the unperturbed one).
 
 - ``stability.json``: ``floquet_multipliers`` ([re, im] pairs, by decreasing
   modulus), ``floquet_max_abs``, ``stable``, ``perturbation_size``, the
@@ -58,9 +58,10 @@ def _parse(argv):
     parser = OneLineArgumentParser(prog="vls-stability", description=__doc__.split("\n")[0])
     parser.add_argument("--scenario", default="default", help="scenario name or YAML file")
     parser.add_argument("--out", required=True, help="output folder")
-    parser.add_argument("--section", choices=("event", "delay"), default="event",
-                        help="event: the base crossing the support foot (default); delay: a "
-                             "fixed time after the exchange")
+    parser.add_argument("--section", choices=("delay", "event"), default="delay",
+                        help="delay: a fixed time after the exchange (default); event: the base "
+                             "crossing the support foot (docs/stability.md: its columns "
+                             "converge, its multipliers do not yet)")
     parser.add_argument("--perturbation", type=float, default=None,
                         help="central-difference step H, in the coordinates' units "
                              "(m, rad, m/s, rad/s); the first step of each column for the "
@@ -288,6 +289,8 @@ def _run_event(args, scenario, output, finished, wall0) -> int:
                         if "half" in r else {})} for r in records],
         "all_columns_clean": estimate["clean"],
         "restriction_residual": estimate["residual"],
+        # Of B^T DS: how well the runs' own crossings span the section (small: the pinv amplifies).
+        "start_singular_values": np.asarray(estimate["start_singular_values"]).tolist(),
         "jacobian": estimate["jacobian"].tolist(),
         "jacobian_start": estimate["jacobian_start"].tolist(),
         "jacobian_end": estimate["jacobian_end"].tolist(),

@@ -60,7 +60,7 @@ def test_event_section_json_restricts_the_map_to_the_section(tmp_path, monkeypat
 
     monkeypatch.setattr(stability, "walker_event_columns", _fake_event_columns)
     out = tmp_path / "stab"
-    assert cli.main(["--out", str(out), "--halving"]) == 0
+    assert cli.main(["--out", str(out), "--section", "event", "--halving"]) == 0
     data = json.loads((out / "stability.json").read_text())
     _, tangent = _known_section_map()
     got = np.array([complex(re, im) for re, im in data["floquet_multipliers"]])
@@ -76,6 +76,7 @@ def test_event_section_json_restricts_the_map_to_the_section(tmp_path, monkeypat
     assert data["columns"][0] == {"coordinate": "c0", "h": 1e-3, "clean": True,
                                   "tried": [{"h": 1e-3, "clean": True}], "half_h": 5e-4,
                                   "half_clean": True}
+    assert len(data["start_singular_values"]) == N - 1
     assert (out / "multipliers.png").stat().st_size > 1000
 
 
@@ -89,7 +90,7 @@ def test_interrupt_keeps_the_finished_tasks(tmp_path, monkeypatch, capsys):
 
     monkeypatch.setattr(stability, "walker_event_columns", interrupted_after_one_task)
     out = tmp_path / "stab"
-    assert cli.main(["--out", str(out)]) == 130
+    assert cli.main(["--out", str(out), "--section", "event"]) == 130
     err = capsys.readouterr().err.strip().splitlines()
     assert err[-1] == f"error: interrupted; the 1 finished task(s) are written to {out}/stability.json"
     data = json.loads((out / "stability.json").read_text())
@@ -101,7 +102,7 @@ def test_interrupt_keeps_the_finished_tasks(tmp_path, monkeypatch, capsys):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(stability, "walker_event_columns", interrupted_at_once)
-    assert cli.main(["--out", str(tmp_path / "none")]) == 130
+    assert cli.main(["--out", str(tmp_path / "none"), "--section", "event"]) == 130
     assert capsys.readouterr().err.strip().splitlines()[-1] == "error: interrupted; no output written"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["stab"]
 
