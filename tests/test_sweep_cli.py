@@ -155,13 +155,15 @@ def _gone(processes, timeout_s=30) -> bool:
 
 @pytest.mark.slow
 def test_interrupt_and_kill_then_resume_repeat_no_finished_run(tmp_path):
+    run_count = 12
     out = tmp_path / "out"
-    args = ["--base", "default", "--grid", "controller.kp[2]=800,900,1000,1100,1200,1300",
+    kz = [800.0 + 50.0 * i for i in range(run_count)]
+    args = ["--base", "default", "--grid", "controller.kp[2]=" + ",".join(f"{k:g}" for k in kz),
             "--set", "drm_monitor.enabled=false", "--duration", "1.0", "--workers", "1"]
     # 1. Ctrl-C (SIGINT to the process group, as a terminal sends it) after the first run. The
-    # runs are 1 s walks, so that the five left take seconds, not the fraction of a second in which
-    # a loaded machine may leave this process unscheduled (with 0.4 s walks the sweep once finished
-    # all six before the signal).
+    # runs are 1 s walks, 12 of them, so that the eleven left take tens of seconds, not the few
+    # seconds in which a loaded machine may leave this process unscheduled (with six 0.4 s walks,
+    # then six 1 s walks, the sweep finished all of them before the signal under load).
     first = _start_sweep(args, out)
     _wait_for_rows(first, out, 1)
     children = psutil.Process(first.pid).children(recursive=True)
@@ -172,7 +174,7 @@ def test_interrupt_and_kill_then_resume_repeat_no_finished_run(tmp_path):
     assert "interrupted" in stderr and "--resume" in stderr
     assert _gone(children), "worker processes left behind"
     kept = {r["run_id"]: r for r in _journal_rows(out)}
-    assert 1 <= len(kept) < 6
+    assert 1 <= len(kept) < run_count
     sweep = json.loads((out / SWEEP_FILE).read_text())
     assert sweep["status"] == "interrupted" and sweep["finished"] == len(kept)
     assert len(pd.read_parquet(out / RUNS_FILE)) == len(kept)  # the table was written
@@ -185,7 +187,7 @@ def test_interrupt_and_kill_then_resume_repeat_no_finished_run(tmp_path):
     second.communicate(timeout=60)
     assert _gone(children), "worker processes outlived a killed sweep"
     rows = _journal_rows(out)
-    assert len(rows) == len({r["run_id"] for r in rows}) < 6 or len(rows) == 6
+    assert len(rows) == len({r["run_id"] for r in rows}) < run_count or len(rows) == run_count
 
     # 3. --resume with the same arguments: the rest, and no finished run again.
     before = {r["run_id"]: r for r in _journal_rows(out)}
@@ -194,15 +196,15 @@ def test_interrupt_and_kill_then_resume_repeat_no_finished_run(tmp_path):
     assert third.returncode == 0, stderr
     rows = _journal_rows(out)
     ids = [r["run_id"] for r in rows]
-    assert sorted(ids) == list(range(6)), "a run was repeated or lost"
+    assert sorted(ids) == list(range(run_count)), "a run was repeated or lost"
     for run_id, row in before.items():  # the earlier rows are the ones kept, untouched
         assert next(r for r in rows if r["run_id"] == run_id) == row
     table = pd.read_parquet(out / RUNS_FILE)
-    assert list(table["run_id"]) == list(range(6))
-    assert list(table["controller.kp[2]"]) == [800.0, 900.0, 1000.0, 1100.0, 1200.0, 1300.0]
+    assert list(table["run_id"]) == list(range(run_count))
+    assert list(table["controller.kp[2]"]) == kz
     sweep = json.loads((out / SWEEP_FILE).read_text())
-    assert sweep["status"] == "complete" and sweep["finished"] == 6
-    assert sweep["sessions"][-1]["ran"] == 6 - len(before)
+    assert sweep["status"] == "complete" and sweep["finished"] == run_count
+    assert sweep["sessions"][-1]["ran"] == run_count - len(before)
     assert len(sweep["sessions"]) == 3  # the killed session recorded itself when it started
 
 
