@@ -252,7 +252,8 @@ def test_stability_json_and_figure_from_a_known_map(tmp_path, monkeypatch):
 
     monkeypatch.setattr(stability, "walker_batch_map", fake_batch_map)
     out = tmp_path / "stab"
-    args = cli._parse(["--out", str(out), "--halving", "--perturbation", "0.02"])
+    args = cli._parse(["--out", str(out), "--section", "delay", "--halving",
+                       "--perturbation", "0.02"])
     assert cli.run(args) == 0
     data = json.loads((out / "stability.json").read_text())
     multipliers = np.array([complex(re, im) for re, im in data["floquet_multipliers"]])
@@ -267,6 +268,143 @@ def test_stability_json_and_figure_from_a_known_map(tmp_path, monkeypatch):
     assert all(len(pair) == 2 for pair in data["floquet_multipliers"])
     assert (out / "multipliers.png").stat().st_size > 1000
     # --force replaces a folder it wrote.
-    args = cli._parse(["--out", str(out), "--force"])
+    args = cli._parse(["--out", str(out), "--section", "delay", "--force"])
     assert cli.run(args) == 0
     assert "half_perturbation" not in json.loads((out / "stability.json").read_text())
+
+
+# ------------------------------------------------ a section defined by the state
+_HOPF = dict(mu=0.25, omega=2 * math.pi, b=1.0, lam=3.0, k=1.0)
+
+
+def _hopf_system():
+    """Hopf normal form (x, y) with a shear b r^2, and w' = -lam w + k x driven by it."""
+    from pydrake.symbolic import Variable
+    from pydrake.systems.primitives import SymbolicVectorSystem
+
+    x, y, w = Variable("x"), Variable("y"), Variable("w")
+    mu, omega, b, lam, k = (_HOPF[n] for n in ("mu", "omega", "b", "lam", "k"))
+    r2 = x * x + y * y
+    return SymbolicVectorSystem(
+        state=[x, y, w],
+        dynamics=[x * (mu - r2) - y * (omega + b * r2), y * (mu - r2) + x * (omega + b * r2),
+                  -lam * w + k * x])
+
+
+def _hopf_sampled_crossings(system, state, dt=1e-3):
+    """From `state`, samples every dt (Drake's integrator in between): [z_s, z_e].
+
+    The section is y = 0 crossed upward (g = y); z_s is its first crossing,
+    interpolated between samples, z_e the next one (half a period later at
+    least).
+    """
+    from pydrake.systems.analysis import Simulator
+
+    from diagrams.stability import interpolated_crossing
+
+    simulator = Simulator(system)
+    simulator.get_mutable_integrator().set_target_accuracy(1e-10)
+    context = simulator.get_mutable_context()
+    context.SetContinuousState(state)
+    crossings, before, j, t_start = [], np.array(state, dtype=float), 0, None
+    while len(crossings) < 2 and j * dt < 4.0:
+        j += 1
+        simulator.AdvanceTo(j * dt)
+        after = context.get_continuous_state_vector().CopyToVector()
+        if before[1] < 0.0 <= after[1] and (t_start is None or j * dt > t_start + 0.5):
+            crossings.append(interpolated_crossing(before[1], after[1], before, after)[1])
+            t_start = j * dt
+        before = after
+    return np.concatenate(crossings)
+
+
+@pytest.mark.parametrize("lead_samples", [1, 37])
+def test_hopf_oscillator_section_multipliers_are_known(lead_samples):
+    # The limit cycle r = sqrt(mu) has the radial multiplier exp(-2 mu T) and the
+    # driven w the multiplier exp(-lam T), T = 2 pi / (omega + b mu); the section
+    # y = 0 is crossed between samples 1 ms apart, the runs start `lead_samples`
+    # samples before the crossing (off the section) in all three coordinates.
+    from diagrams.stability import floquet_multipliers_on_section
+
+    mu, omega, b, lam = (_HOPF[n] for n in ("mu", "omega", "b", "lam"))
+    T = 2 * math.pi / (omega + b * mu)
+    system = _hopf_system()
+    # A state on the cycle, with w on its periodic orbit, lead_samples * 1 ms before y = 0.
+    r0, theta = math.sqrt(mu), -(omega + b * mu) * (lead_samples - 0.4) * 1e-3
+    k = _HOPF["k"]
+    w0 = k * r0 * (lam * math.cos(theta) + (omega + b * mu) * math.sin(theta)) / (
+        lam ** 2 + (omega + b * mu) ** 2)
+    start = np.array([r0 * math.cos(theta), r0 * math.sin(theta), w0])
+    batch = _batch_of(lambda s: _hopf_sampled_crossings(system, s), start)
+    estimates = [floquet_multipliers_on_section(batch, 3, h, gradient=[0.0, 1.0, 0.0])
+                 for h in (1e-3, 5e-4)]
+    expected = [math.exp(-2 * mu * T), math.exp(-lam * T)]
+    for estimate in estimates:
+        assert estimate["multipliers"].shape == (2,)
+        # Linear interpolation between 1 ms samples: 4e-4 here (2e-5 at 0.25 ms).
+        np.testing.assert_allclose(estimate["multipliers"].real, expected, atol=1e-3)
+        np.testing.assert_allclose(estimate["multipliers"].imag, 0.0, atol=1e-9)
+        # The fixed point is a fixed point (on the cycle), and P depends on z_s alone.
+        np.testing.assert_allclose(estimate["p_star"], estimate["z_start"], atol=1e-5)
+        assert estimate["residual"] < 5e-3
+    # The halving check of the issue: 5e-7 here.
+    assert multiplier_change(estimates[0]["multipliers"], estimates[1]["multipliers"]) < 1e-5
+
+
+def test_decision_clean_columns_step_inside_the_smooth_piece():
+    # A map with a jump of 0.2 where a decision changes, 3e-4 from z* along
+    # coordinate 0: central differences at 0.01 measure the jump / 2h; the
+    # decision-clean column shrinks the step until no decision changes, and
+    # gives the smooth piece's Jacobian (and the multipliers), at h and at h/2.
+    from diagrams.stability import decision_clean_column, jacobian_from_columns
+
+    A = np.array([[0.5, 0.4, 0.0], [-0.3, 0.6, 0.1], [0.0, 0.2, -0.4]])
+
+    def run(delta):
+        z = np.asarray(delta)
+        decision = bool(z[0] > 3e-4)
+        return A @ z + (z @ z) * np.array([1.0, -2.0, 0.5]) + 0.2 * decision, (decision,)
+
+    reference = run(np.zeros(3))[1]
+    records = [decision_clean_column(run, i, 3, size=0.01, min_size=1e-6, reference=reference,
+                                     halving=True) for i in range(3)]
+    assert [r["h"] for r in records] == [0.01 / 64, 0.01, 0.01]
+    assert records[0]["tried"][0] == {"h": 0.01, "clean": False}
+    assert all(r["clean"] and r["half"]["clean"] for r in records)
+    for half in (False, True):
+        J = jacobian_from_columns(records, 3, half=half)
+        np.testing.assert_allclose(J, A, atol=1e-12)  # the even terms cancel exactly
+    plain = floquet_multipliers(_batch_of(lambda z: run(z)[0], np.zeros(3)), 3, h=0.01)
+    assert plain["jacobian"][0, 0] == pytest.approx(0.5 + 0.2 / 0.02)
+    # No clean step above min_size: the column is kept and marked.
+    stuck = decision_clean_column(run, 0, 3, size=0.01, min_size=1e-3, reference=reference)
+    assert not stuck["clean"] and stuck["h"] == 0.01 / 4 and len(stuck["tried"]) == 2
+
+
+def test_walker_event_section_lies_on_the_crossing_and_replays():
+    # The event section of the default walker after one stride: z* is where base x -
+    # right foot x crosses 0 upward (interpolated between the 1 ms samples), the runs
+    # restart 30 ms before it from the walk's Context, and the unperturbed run
+    # crosses at z* again, bit for bit, then closes the stride on the right leg.
+    from diagrams.scenario import load_scenario
+    from diagrams.stability import WalkerStrideMap
+
+    m = WalkerStrideMap(load_scenario("default"), warmup_strides=1, section="event")
+    assert m.section.kind == "event" and m.section.restart_lead_s == pytest.approx(0.03)
+    assert m.section_time - 0.031 < m.restart_time < m.section_time - 0.029
+    # g is linear in nothing, but its value at the interpolated point is second order.
+    m.root.SetTimeStateAndParametersFrom(m.snapshot)
+    m.set_section_state(m.z_star)
+    assert abs(m.event_value()) < 1e-5
+    # The gradient: g changes with the support foot's pitch and the support leg's angles only.
+    names = m.section.coordinates
+    moving = {names[i] for i in np.flatnonzero(np.abs(m.gradient) > 1e-9)}
+    assert moving <= {"support_foot_pitch", "right_hip_q", "right_knee_q", "right_ankle_q"}
+    assert "support_foot_pitch" in moving
+    result = m.run_from_section(np.zeros(m.dimension))
+    np.testing.assert_array_equal(result[:m.dimension], m.z_star)
+    assert m.last_run["t_start"] == m.section_time
+    assert m.last_run["t_end"] > m.section_time + 0.8
+    assert [d[1:] for d in m.last_run["decisions"]][-1] == (m._report().exchange_count, "right",
+                                                           False)
+    assert m._report().support_side == "right"
