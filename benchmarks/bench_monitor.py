@@ -109,7 +109,7 @@ def main(argv=None) -> int:
     print(f"  without monitor: wall {wall_without:6.2f} s  real-time factor {result['realtime_factor_without']:.3f}")
     print(f"  with monitor   : wall {wall_with:6.2f} s  real-time factor {result['realtime_factor_with']:.3f}"
           f"  (every {1e3 * monitor.params.period_s:g} ms, {samples} samples)")
-    print(f"  cost ratio with / without: {result['cost_ratio_with_over_without']:.2f} (target <= 2)")
+    print(f"  cost ratio with / without: {result['cost_ratio_with_over_without']:.2f} (issue 12 target <= 1.35)")
     print(f"monitor evaluation: {result['monitor_evaluation_ms']:.3f} ms "
           f"(support-rooted chain {result['support_rooted_chain_ms']:.3f} ms, "
           f"chain + Jacobians {result['chain_plus_jacobians_ms']:.3f} ms, "
