@@ -89,7 +89,17 @@ Output ports:
 
 State (discrete, in the Context): the odometry anchor (X_OF, support side);
 with a sampled camera also the ring buffer of X_OH at the capture times and
-the last frame's correction (X_OR, the frame it came from).
+the last frame's correction (X_OR, the frame it came from); and a flag, 1 once
+the initialization event has anchored the odometry.
+
+Before that initialization event has applied (a Context's default state, and
+the whole of the Simulator's initialization: Drake computes every system's
+initialization update from the same context before it applies any, so the
+VLS controller's initialization event, which computes the torque of the
+plant's first step, reads this output before the anchor is set), the
+estimate is the measured frame itself, which is what the anchored estimate
+is at that instant (X_OH(t_c) = X_OH(t)), and not a pose computed from the
+placeholder anchor.
 """
 
 import numpy as np
@@ -179,6 +189,9 @@ class HeadPoseEstimator(ProjectLeafSystem):
             period_sec=exchange_check_period_s, offset_sec=exchange_check_offset_s,
             update=self._CheckExchange)
 
+        # 0 until _Initialize has anchored the odometry (and filled the ring).
+        self._initialized_state = self.DeclareDiscreteState([0.0])
+
         if self._period > 0.0:
             ratio = latency_s / self._period
             if abs(ratio - round(ratio)) > 1e-6:
@@ -223,6 +236,7 @@ class HeadPoseEstimator(ProjectLeafSystem):
         support_is_left = 1.0 if self._gait_vector_input.Eval(context)[_SUPPORT_IS_LEFT] > 0.5 else 0.0
         discrete_state.get_mutable_vector(self._odometry_state).SetFromVector(
             np.concatenate([pack_pose(RigidTransform()), [support_is_left]]))
+        discrete_state.get_mutable_vector(self._initialized_state).SetAtIndex(0, 1.0)
         if self._buffer_length:
             X_OH = self._X_FH(context, _side(support_is_left))  # X_OF = identity
             discrete_state.get_mutable_vector(self._ring_state).SetFromVector(
@@ -264,6 +278,9 @@ class HeadPoseEstimator(ProjectLeafSystem):
     # Outputs.
     def _CalcX_HR(self, context, output):
         frame = self._X_HR_measured_input.Eval(context)
+        if context.get_discrete_state(self._initialized_state)[0] == 0.0:
+            output.set_value(frame)  # not yet anchored: the frame is the estimate
+            return
         X_OH = self._X_OH_now(context)
         if self._buffer_length == 0:
             X_OR = X_OH.multiply(frame)  # the frame is current

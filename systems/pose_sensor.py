@@ -74,6 +74,16 @@ class HeadPoseSensor(ProjectLeafSystem):
     (first sample at t = 0, from an initialization event that fills the ring
     buffer with the true pose) and outputs the sample taken ``latency_s``
     earlier.
+
+    Before that initialization event has applied (a Context's default state,
+    and the whole of the Simulator's initialization: Drake computes every
+    system's initialization update from the same context before it applies
+    any, so a downstream system's initialization event, such as the VLS
+    controller's, which computes the torque of the plant's first step, reads
+    this output before the fill), the sampled output is the exact pose, the
+    value the fill writes: the sensor never outputs an empty buffer. State:
+    the ring buffer (12 numbers per sample: R_HR row-major, p_HR [m]) and a
+    flag, 1 once the buffer holds samples.
     """
 
 
@@ -129,12 +139,16 @@ class HeadPoseSensor(ProjectLeafSystem):
         self._buffer_length = int(round(ratio)) + 1
         initial = np.tile(pack_pose(RigidTransform()), self._buffer_length)
         self._buffer_state = self.DeclareDiscreteState(initial)
+        # 0 until the initialization event fills the buffer: the output is
+        # then the exact pose (the fill's value), not the placeholder above.
+        self._filled_state = self.DeclareDiscreteState([0.0])
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self._period, offset_sec=0.0, update=self._Sample)
         self.DeclareInitializationDiscreteUpdateEvent(update=self._Fill)
         self._X_HR_output = self.DeclareAbstractOutputPort(
             name="X_HR", alloc=lambda: AbstractValue.Make(RigidTransform()),
-            calc=self._CalcSampled, prerequisites_of_calc={self.xd_ticket()})
+            calc=self._CalcSampled, prerequisites_of_calc={
+                self.xd_ticket(), self.input_port_ticket(self._state_input.get_index())})
 
     @property
     def buffer_length(self) -> int:
@@ -152,6 +166,9 @@ class HeadPoseSensor(ProjectLeafSystem):
         output.set_value(self._true_X_HR(context))
 
     def _CalcSampled(self, context, output):
+        if context.get_discrete_state(self._filled_state)[0] == 0.0:
+            output.set_value(self._true_X_HR(context))  # before the fill: its value
+            return
         buffer = context.get_discrete_state(self._buffer_state).get_value()
         output.set_value(unpack_pose(buffer[0:_SLOT]))
 
@@ -159,6 +176,7 @@ class HeadPoseSensor(ProjectLeafSystem):
         sample = pack_pose(self._true_X_HR(context))
         discrete_state.get_mutable_vector(self._buffer_state).SetFromVector(
             np.tile(sample, self._buffer_length))
+        discrete_state.get_mutable_vector(self._filled_state).SetAtIndex(0, 1.0)
 
     def _Sample(self, context, discrete_state):
         buffer = np.array(context.get_discrete_state(self._buffer_state).get_value())

@@ -204,6 +204,61 @@ def test_exact_camera_in_exact_out(humanoid_plant):
                                    rtol=0, atol=1e-12)
 
 
+def test_before_its_initialization_the_estimate_is_the_frame(humanoid_plant):
+    """In the default state (before the initialization event anchors the odometry) the
+    estimate is the measured frame, bit for bit, not a pose made of the placeholder anchor.
+
+    Drake computes every initialization update from the context before any applies: the
+    VLS controller's initialization event, whose torque drives the plant's first step,
+    reads the estimate before the anchor is set. It used to be the frame composed with the
+    placeholder anchor (in the walk, the target 6 m from its place): a 1.7 kN m kick for
+    bent_knee_paced's first step.
+    """
+    plant, humanoid = humanoid_plant
+    q = _joint_trajectory(plant, humanoid)(0.37)
+    frame = RigidTransform(RollPitchYaw(0.1, -0.3, 0.2), [5.9, -0.2, 0.3])
+    for kwargs in ({}, {"sample_period_s": 1e-3}, {"sample_period_s": 0.017, "latency_s": 0.017}):
+        for side in ("left", "right"):
+            estimator, context = _make(plant, humanoid, **kwargs)
+            _fix(estimator, context, frame=frame, state=np.r_[q, np.zeros(plant.num_velocities())],
+                 side=side)
+            np.testing.assert_array_equal(_X_HR(estimator, context).GetAsMatrix4(),
+                                          frame.GetAsMatrix4())
+            # After the initialization event: the anchored estimate, the frame to rounding.
+            estimator.ExecuteInitializationEvents(context)
+            np.testing.assert_allclose(_X_HR(estimator, context).GetAsMatrix4(),
+                                       frame.GetAsMatrix4(), rtol=0, atol=1e-12)
+
+
+def test_a_sampled_camera_starts_the_walk_with_the_continuous_torque():
+    """The controller's initial torque (the plant's first step) with a sampled camera, with
+    and without the estimator, equals the one with the paper's continuous sensor.
+
+    Measured before the fix on bent_knee_paced: |u| = 2465 N m (1 ms camera) and 2478 N m
+    (with the estimator) against 94.5 N m, the largest entry 1.7 kN m.
+    """
+    def initial_actuation(layer):
+        diagram, handles = build_walking_diagram(load_scenario_from_string(
+            "base: bent_knee_paced\n" + layer))
+        simulator = Simulator(diagram)
+        root = simulator.get_mutable_context()
+        handles.set_initial_state(root)
+        simulator.Initialize()
+        controller = handles.controller
+        return np.array(controller.GetOutputPort("actuation").Eval(
+            controller.GetMyContextFromRoot(root)))
+
+    continuous = initial_actuation("")
+    assert 50 < np.linalg.norm(continuous) < 200
+    np.testing.assert_array_equal(initial_actuation("pose_sensor: {sample_period_s: 0.001}\n"),
+                                  continuous)
+    for layer in ("pose_sensor: {sample_period_s: 0.001}\npose_estimator: {enabled: true}\n",
+                  "pose_sensor: {sample_period_s: 0.017, latency_s: 0.017, "
+                  "position_noise_std_m: 0.001, angle_noise_std_rad: 0.002}\n"
+                  "pose_estimator: {enabled: true}\n"):
+        np.testing.assert_allclose(initial_actuation(layer), continuous, rtol=0, atol=1e-9)
+
+
 def test_kinematics_use_the_joints_only(humanoid_plant):
     """The floating base's coordinates (and velocities) do not reach the estimate or the odometry."""
     plant, humanoid = humanoid_plant

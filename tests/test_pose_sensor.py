@@ -163,3 +163,86 @@ def test_bad_options_rejected():
 
 
 
+
+
+def _sensor_alone(**kwargs):
+    """A sensor alone on the prismatic-head plant, with its state input fixed at x = 0.3 m."""
+    _, plant, _, head, target, X_WR, _ = _build({})
+    sensor = HeadPoseSensor(plant=plant, head_body_index=head.index(),
+                            target_body_index=target.index(), **kwargs)
+    context = sensor.CreateDefaultContext()
+    sensor.get_input_port(0).FixValue(context, [0.3, 0.0])
+    return sensor, context, X_WR
+
+
+def test_sampled_output_before_the_first_sample_is_the_exact_pose():
+    """Before its initialization event the sampled sensor outputs the pose the event fills with.
+
+    Drake computes every initialization update from the context before any applies, so a
+    downstream system's initialization event (the VLS controller's, whose torque drives the
+    plant's first step) reads this output before the fill. It used to be the identity
+    placeholder: the target at the head's origin, which gave bent_knee_paced a 1.7 kN m kick
+    for the first 1 ms step and felled it at 1.33 s with any sampled camera.
+    """
+    exact, exact_context, X_WR = _sensor_alone()
+    expected = exact.get_output_port(0).Eval(exact_context).GetAsMatrix4()
+    np.testing.assert_allclose(
+        expected, RigidTransform([0.3, 0.0, 0.0]).inverse().multiply(X_WR).GetAsMatrix4(),
+        atol=1e-12)
+    for kwargs in ({"sample_period_s": 1e-3}, {"sample_period_s": 0.017, "latency_s": 0.034},
+                   {"sample_period_s": 0.017, "latency_s": 0.017, "position_noise_std_m": 0.01,
+                    "angle_noise_std_rad": 0.02}):
+        sensor, context, _ = _sensor_alone(**kwargs)
+        # Default state (no event yet): the exact pose, bit for bit.
+        np.testing.assert_array_equal(sensor.get_output_port(0).Eval(context).GetAsMatrix4(),
+                                      expected)
+        # After the initialization event (the fill, noise-free): the same pose.
+        simulator = Simulator(sensor, context)
+        simulator.Initialize()
+        np.testing.assert_array_equal(sensor.get_output_port(0).Eval(context).GetAsMatrix4(),
+                                      expected)
+        # Once filled the output is held: a new state does not reach it before a sample.
+        sensor.get_input_port(0).FixValue(context, [1.1, 0.0])
+        np.testing.assert_array_equal(sensor.get_output_port(0).Eval(context).GetAsMatrix4(),
+                                      expected)
+
+
+def test_a_downstream_initialization_event_sees_the_true_pose():
+    """In a diagram, a system's initialization event reads the sampled sensor's true pose."""
+    from pydrake.common.value import AbstractValue
+    from pydrake.systems.framework import LeafSystem
+
+    class InitialReader(LeafSystem):
+        def __init__(self):
+            super().__init__()
+            self.port = self.DeclareAbstractInputPort(
+                "X_HR", AbstractValue.Make(RigidTransform()))
+            self.seen = []
+            self.DeclareInitializationDiscreteUpdateEvent(update=self._read)
+            self.DeclareDiscreteState(1)
+
+        def _read(self, context, discrete_state):
+            self.seen.append(RigidTransform(self.port.Eval(context)).GetAsMatrix4())
+
+    for kwargs in ({}, {"sample_period_s": 1e-3}, {"sample_period_s": 0.017, "latency_s": 0.017}):
+        builder = DiagramBuilder()
+        plant, _ = AddMultibodyPlantSceneGraph(builder, time_step=1e-3)
+        inertia = SpatialInertia(1.0, np.zeros(3), UnitInertia.SolidSphere(0.1))
+        head = plant.AddRigidBody("head", inertia)
+        target = plant.AddRigidBody("target", inertia)
+        plant.WeldFrames(plant.world_frame(), target.body_frame(), RigidTransform([4.0, 0.5, 1.5]))
+        plant.AddJoint(PrismaticJoint("slide", plant.world_frame(), head.body_frame(), [1, 0, 0]))
+        plant.Finalize()
+        sensor = builder.AddSystem(HeadPoseSensor(
+            plant=plant, head_body_index=head.index(), target_body_index=target.index(),
+            **kwargs))
+        reader = builder.AddSystem(InitialReader())
+        builder.Connect(plant.get_state_output_port(), sensor.get_input_port(0))
+        builder.Connect(sensor.get_output_port(0), reader.port)
+        simulator = Simulator(builder.Build())
+        plant.GetJointByName("slide").set_translation(
+            plant.GetMyMutableContextFromRoot(simulator.get_mutable_context()), 0.3)
+        simulator.Initialize()
+        assert len(reader.seen) == 1
+        # The head at x = 0.3 m: the target 3.7 m ahead, 0.5 m left, 1.5 m up.
+        np.testing.assert_allclose(reader.seen[0][:3, 3], [3.7, 0.5, 1.5], atol=1e-12)
