@@ -39,3 +39,26 @@ def test_the_cadence_follows_the_slower_swing_path_with_the_knee_bent():
     lengths = np.asarray(result.summary["step_lengths_m"])[-len(periods):]
     assert np.all((lengths > 0.35) & (lengths < 0.5))
     assert np.ptp(lengths) < 0.05
+
+
+@pytest.mark.slow
+def test_walks_past_the_start_with_the_real_camera_and_the_estimator():
+    """camera_60hz's camera (17 ms frames, 17 ms late, 1 mm / 2 mrad noise) and the estimator.
+
+    Before the pose sensor's start-up fix (docs/lift_walker.md, "A real camera on the paced
+    walker") this fell at 2.57 s, and every sampled sensor at about 1.3 s, from a 1.7 kN m
+    kick in the first 1 ms step; after it the walk is the continuous sensor's (60 s: 89
+    steps of 0.46 m). 3.5 s here: past those falls, five exchanges.
+    """
+    from diagrams.scenario import load_scenario_from_string
+
+    scenario = load_scenario_from_string(
+        "base: bent_knee_paced\n"
+        "pose_sensor: {sample_period_s: 0.017, latency_s: 0.017, position_noise_std_m: 0.001,"
+        " angle_noise_std_rad: 0.002}\n"
+        "pose_estimator: {enabled: true}\n")
+    result = simulate_walk(scenario, 3.5)
+    assert not result.summary["fell"]
+    lengths = np.asarray(result.summary["step_lengths_m"])
+    assert len(lengths) >= 4
+    assert np.all((lengths[1:] > 0.35) & (lengths[1:] < 0.55))

@@ -5,11 +5,11 @@
 # frame is captured at a plant step; the latency is one frame (17 ms). The
 # noise is 1 mm per head-frame axis on the position and 2 mrad per axis on
 # the orientation, seeded (the camera of issue 14 item 5). Measured
-# (docs/pose_estimator.md): walks 60 s with the estimator (95 steps, 0.40 m,
-# 2.3 km/h). Without it (pose_estimator.enabled: false) this noisy camera
-# happened to walk too (seeds 0, 1, 2), while the same camera without noise
-# falls at 7.3 s and walks 60 s with the estimator: the default's limit
-# cycle is chaotic in the sensor's imperfections. The estimate's error
+# (docs/pose_estimator.md): walks 60 s with the estimator (94 steps, 0.40 m,
+# 2.3 km/h; 95 steps before the sensor's start-up fix of docs/lift_walker.md).
+# Without it (pose_estimator.enabled: false) this noisy camera happened to
+# walk too (seeds 0, 1, 2); the same camera without noise fell at 7.3 s
+# before that fix and walks 20 s after it (on high_gain). The estimate's error
 # against the plant's truth is the measure: 2 mm rms against the raw
 # frame's 165 mm while the support foot is flat.
 base: default
