@@ -71,11 +71,14 @@ Weights of the shape index (eqs 25-26)
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
+
+from systems.lapack_kernels import solve_into, svd_reduced
 
 PAPER_SCALE = 100.0
 """The paper's singular-value multiplier (spec 1.4)."""
@@ -620,6 +623,147 @@ def reconfiguration_stack(M, J_task, J_links, *, rtol: float = DEFAULT_RTOL) -> 
                                 task_matrices=task_matrices, task_axes=u_t,
                                 task_singular_values=s_t, task_mask=task_mask,
                                 link_dynamic=a_links)
+
+
+
+# ---------------------------------------------------------------------------
+# One configuration, fast: the singular systems without the matrices
+# ---------------------------------------------------------------------------
+
+
+@functools.lru_cache(maxsize=8)
+def _identity(n: int) -> np.ndarray:
+    """The n x n identity, read-only (made once per size)."""
+    eye = np.eye(n)
+    eye.flags.writeable = False
+    return eye
+
+
+# U = [[cos t, -sin t], [sin t, cos t]] = cos(t + _ROTATION_PHASES).
+_ROTATION_PHASES = np.array([[0.0, 0.5 * math.pi], [-0.5 * math.pi, 0.0]])
+_ROTATION_PHASES.flags.writeable = False
+
+
+def _symmetric_2x2_eigenvectors(gram: np.ndarray) -> np.ndarray:
+    """Orthonormal eigenvectors (columns, the larger eigenvalue's first) of a
+    stack of symmetric 2 x 2 matrices (..., 2, 2), in closed form.
+
+    For ``[[a, b], [b, c]]`` the eigenvector of the larger eigenvalue is
+    ``(cos t, sin t)`` with ``t = atan2(2 b, a - c) / 2`` (the angle that
+    diagonalises the matrix, Jacobi's rotation), the other ``(-sin t, cos t)``;
+    the rotation matrix is formed as ``cos(t + phases)`` (one call). The
+    angle's error is of the order of ``eps |G| / (lambda_1 - lambda_2)``, as
+    LAPACK's; a zero matrix gives the identity (to ``cos(pi/2)`` = 6e-17).
+    """
+    b = gram[..., 0, 1]
+    angle = 0.5 * np.arctan2(b + b, gram[..., 0, 0] - gram[..., 1, 1])
+    return np.cos(angle[..., None, None] + _ROTATION_PHASES)
+
+
+def _largest_eigenvalue_2x2(gram: np.ndarray) -> np.ndarray:
+    """Largest eigenvalue of a stack of symmetric 2 x 2 matrices:
+    ``(a + c) / 2 + hypot((a - c) / 2, b)`` for ``[[a, b], [b, c]]``."""
+    a, b, c = gram[..., 0, 0], gram[..., 0, 1], gram[..., 1, 1]
+    return 0.5 * (a + c) + np.hypot(0.5 * (a - c), b)
+
+
+class ReconfigurationSpectra(NamedTuple):
+    """Eq 14 and RM for L links at one configuration, without the matrices: index 0 is DRM, 1 is RM.
+
+    axes: (2, L, p, p) left singular vectors of ``Lambda_i`` (eq 14) and of
+        ``J_i (I - J_n^+ J_n)`` (columns, descending; a column's sign is free).
+    singular_values: (2, L, p) unscaled, descending.
+    rank: (2, L) the rank rule of the module docstring.
+    task_singular_values: (2, m) of ``J_n M^-1`` and of ``J_n``, unscaled, descending.
+    """
+
+    axes: np.ndarray
+    singular_values: np.ndarray
+    rank: np.ndarray
+    task_singular_values: np.ndarray
+
+
+def reconfiguration_spectra(M, J_task, J_links, *, rtol: float = DEFAULT_RTOL) -> ReconfigurationSpectra:
+    """The singular systems of :func:`reconfiguration_stack` at one configuration, cheaply.
+
+    What the humanoid's DRM monitor needs at every sample: the axes (up to
+    the sign of each column), singular values, ranks (the same rule) and the
+    task's singular values of :func:`reconfiguration_stack`, equal to
+    rounding (tests/test_drm.py compares the two), without the matrices and
+    at about half its cost.
+
+    Method, for one configuration with two-row link points (p = 2): the same
+    solve, task SVD and products as :func:`reconfiguration_stack` (so the same
+    matrices ``Lambda_i`` and ``J_i (I - J_n^+ J_n)``, bit for bit), with
+    numpy's LAPACK kernels called without numpy's Python wrappers
+    (:mod:`systems.lapack_kernels`); then, instead of a symmetric eigensolver for
+    the links' 2 x 2 Gram matrices, their eigenvectors in closed form
+    (:func:`_symmetric_2x2_eigenvectors`), the singular values from the rows
+    ``u_j^T A`` as :func:`_left_singular_system` does, and the rank
+    reference ``sigma_1`` of each link's matrix before the projection from
+    the closed-form largest eigenvalue of its Gram matrix. Everything else
+    (batches, p != 2, fewer joints than rows, a task whose rank the rule
+    does not find full, non-finite results) goes through
+    :func:`reconfiguration_stack` (its numbers, its errors for bad input).
+
+    Args:
+        M: (n, n) joint-space inertia, symmetric positive definite.
+        J_task: (m, n) Jacobian of the task point.
+        J_links: (L, p, n) Jacobians of the L intermediate points.
+    """
+    rtol = _check_rtol(rtol)
+    M = np.asarray(M, dtype=float)
+    J_task = np.asarray(J_task, dtype=float)
+    J_links = np.asarray(J_links, dtype=float)
+    if J_task.ndim == 2 and J_links.ndim == 3 and M.ndim == 2:
+        m, n = J_task.shape
+        L, p = J_links.shape[:2]
+        if p == 2 and m + p <= n and M.shape == (n, n) and J_links.shape[2] == n:
+            spectra = _planar_spectra(M, J_task, J_links, rtol)
+            if spectra is not None:
+                return spectra
+    return _spectra_of_stack(reconfiguration_stack(M, J_task, J_links, rtol=rtol))
+
+
+def _spectra_of_stack(stack: ReconfigurationStack) -> ReconfigurationSpectra:
+    """A ReconfigurationStack's singular systems (the general path of :func:`reconfiguration_spectra`)."""
+    return ReconfigurationSpectra(
+        axes=stack.axes, singular_values=stack.singular_values, rank=stack.rank,
+        task_singular_values=stack.task_singular_values)
+
+
+def _planar_spectra(M, J_task, J_links, rtol: float) -> ReconfigurationSpectra | None:
+    """:func:`reconfiguration_spectra` for p = 2 and a full-rank task (None: take the general path)."""
+    m, n = J_task.shape
+    L, p = J_links.shape[:2]
+    # transposed[0] = (J M^-1)^T = M^-1 J^T (M symmetric), transposed[1] = J^T,
+    # the task's columns first: DRM and RM.
+    transposed = np.empty((2, n, m + L * p))
+    transposed[1, :, :m] = J_task.T
+    transposed[1, :, m:] = J_links.reshape(L * p, n).T
+    solve_into(M, transposed[1], transposed[0])
+    # The task's SVD, J_n M^-1 = U S V^T (resp. J_n): with full rank (the rank
+    # rule keeps all m singular values) its null-space projector is I - V V^T.
+    _, task_sigma, task_vh = svd_reduced(transposed[:, :, :m].swapaxes(-1, -2))
+    if not (task_sigma[:, -1] > rtol * task_sigma[:, 0]).all():
+        return None
+    projectors = _identity(n) - task_vh.swapaxes(-1, -2) @ task_vh
+    # Eq 14 and RM, per link: [Lambda_i; J_i (I - J_n^+ J_n)] = [J_i M^-1; J_i] [P_dyn; P_kin]
+    # (reconfiguration_stack's products, the same numbers).
+    before = transposed[:, :, m:].swapaxes(-1, -2).reshape(2, L, p, n)
+    projected = before @ projectors[:, None]
+    axes = _symmetric_2x2_eigenvectors(projected @ projected.swapaxes(-1, -2))
+    rows = axes.swapaxes(-1, -2) @ projected                # rows sigma_j v_j^T
+    sigma = np.sqrt(np.einsum("...ij,...ij->...i", rows, rows))
+    sigma1_before = np.sqrt(_largest_eigenvalue_2x2(before @ before.swapaxes(-1, -2)))
+    # Rank references (module docstring): the matrix itself, the link's
+    # matrix before the projection and the task's, whichever is largest.
+    reference = np.maximum(np.maximum(sigma1_before, task_sigma[:, :1]), sigma[..., 0])
+    rank = (sigma > rtol * reference[..., None]).sum(axis=-1)
+    if not math.isfinite(sigma.sum()):
+        return None
+    return ReconfigurationSpectra(axes=axes, singular_values=sigma, rank=rank,
+                                  task_singular_values=task_sigma)
 
 
 def reconfiguration_ellipsoids(

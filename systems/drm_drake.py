@@ -144,6 +144,12 @@ class DrmEvaluator:
         self._link_rows = row_indices(rows if link_rows is None else link_rows)
         self._task_row_array = np.array(self._task_rows, dtype=int)
         self._link_row_array = np.array(self._link_rows, dtype=int)
+        # The selected rows of the task's and every link's 6 x nv Jacobians,
+        # stacked in that order: one index into their concatenation.
+        self._stacked_rows = np.concatenate(
+            [self._task_row_array]
+            + [6 * (k + 1) + self._link_row_array for k in range(len(self._links))])
+        self._points = (task,) + self._links
         self._world = plant.world_frame()
         self._T = None if T is None else self._check_T(T)
         self._scale = float(scale)
@@ -166,25 +172,25 @@ class DrmEvaluator:
             raise ValueError(f"T must be an (nv x nc) = ({nv} x nc) matrix, got shape {T.shape}")
         return T
 
-    def _jacobian(self, context, point: LinkPoint, rows: np.ndarray) -> np.ndarray:
-        world = self._world
-        J = self._plant.CalcJacobianSpatialVelocity(
-            context, JacobianWrtVariable.kV, point.frame, point.p_FQ, world, world
-        )
-        return J[rows]
-
-    def CalcMatrices(self, context, T=None) -> DrmMatrices:
+    def CalcMatrices(self, context, T=None, *, zero_below: float = 0.0) -> DrmMatrices:
         """M and the selected Jacobians at the plant ``context``, reduced by
-        ``T`` (argument, else the constructor's, else none)."""
+        ``T`` (argument, else the constructor's, else none). Jacobian entries
+        smaller in magnitude than ``zero_below`` (after the reduction) are set
+        to zero (e.g. exact zeros spoiled by round-off; 0: none)."""
         T = self._T if T is None else self._check_T(T)
-        M = self._plant.CalcMassMatrix(context)
-        # The task's rows, then every link's, in one array (one product with T).
-        J_all = np.concatenate([self._jacobian(context, self._task, self._task_row_array)]
-                               + [self._jacobian(context, link, self._link_row_array)
-                                  for link in self._links])
+        plant, world = self._plant, self._world
+        M = plant.CalcMassMatrix(context)
+        # The task's rows, then every link's, in one array (one row selection,
+        # one product with T).
+        J_all = np.concatenate([
+            plant.CalcJacobianSpatialVelocity(
+                context, JacobianWrtVariable.kV, point.frame, point.p_FQ, world, world)
+            for point in self._points])[self._stacked_rows]
         if T is not None:
             M = T.T @ M @ T
             J_all = J_all @ T
+        if zero_below > 0.0:
+            J_all[np.abs(J_all) < zero_below] = 0.0
         m = len(self._task_rows)
         J_links = J_all[m:].reshape(len(self._links), len(self._link_rows), J_all.shape[-1])
         return DrmMatrices(M=M, J_task=J_all[:m], J_links=J_links)

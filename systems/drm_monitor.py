@@ -81,6 +81,7 @@ Units: Lambda_i maps a torque [N m] to an acceleration [m/s^2], so a radius is
 
 import dataclasses
 import functools
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -90,7 +91,7 @@ from pydrake.geometry import Rgba, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import ValueProducer
 
-from systems.drm import DEFAULT_RTOL, PAPER_SCALE, reconfiguration_stack, unit_ball_volume
+from systems.drm import DEFAULT_RTOL, PAPER_SCALE, reconfiguration_spectra, unit_ball_volume
 from systems.drm_drake import ROW_INDEX, DrmEvaluator, LinkPoint
 from systems.leaf_system import ProjectLeafSystem
 from systems.support_rooted import SupportRootedDynamics
@@ -342,12 +343,13 @@ class DrmSample:
 
     def vector(self) -> np.ndarray:
         """The ``drm_vector`` layout (see :meth:`DrmMonitor.vector_names`)."""
+        # One concatenation (the integer ranks become floats in it).
         return np.concatenate([
-            [self.drmsi, self.rmsi],
+            (self.drmsi, self.rmsi),
             self.drmm, self.rmm,
-            self.drm_rank.astype(float), self.rm_rank.astype(float),
-            [self.dynamic_manipulability, 1.0 if self.toe_pivot else 0.0,
-             1.0 if self.support_side == "left" else 0.0],
+            self.drm_rank, self.rm_rank,
+            (self.dynamic_manipulability, 1.0 if self.toe_pivot else 0.0,
+             1.0 if self.support_side == "left" else 0.0),
         ])
 
 
@@ -490,21 +492,27 @@ class HumanoidDrmEvaluator:
         if support_side not in SIDES:
             raise ValueError(f"support_side must be 'left' or 'right', got {support_side!r}")
         chain = self._support_rooted.Calc(plant_context, support_side, bool(toe_pivot))
-        mats = self._evaluators[support_side].CalcMatrices(plant_context, T=chain.T)
-        atol = self._params.jacobian_atol
-        mats.J_task[np.abs(mats.J_task) < atol] = 0.0
-        mats.J_links[np.abs(mats.J_links) < atol] = 0.0
-        return chain, mats
+        return chain, self._matrices(plant_context, support_side, chain.T)
+
+    def _matrices(self, plant_context, support_side: str, T: np.ndarray):
+        """The DrmMatrices of :meth:`CalcMatrices` for the chain's velocity map T."""
+        return self._evaluators[support_side].CalcMatrices(
+            plant_context, T=T, zero_below=self._params.jacobian_atol)
 
     def Evaluate(self, plant_context, support_side: str, toe_pivot: bool, time: float = 0.0) -> DrmSample:
         """All indices at the configuration held in ``plant_context``."""
-        chain, mats = self.CalcMatrices(plant_context, support_side, toe_pivot)
+        if support_side not in SIDES:
+            raise ValueError(f"support_side must be 'left' or 'right', got {support_side!r}")
+        toe_pivot = bool(toe_pivot)
+        # Only the chain's velocity map is needed (not its q, v or dynamics).
+        mats = self._matrices(plant_context, support_side, self._support_rooted.CalcVelocityMap(
+            plant_context, support_side, toe_pivot))
         p = self._params
         L = self.num_links
-        # Eq. 14-19 and RM: the DRM library, all points at once; DRM then RM
-        # along the first axis, (2L, ...).
-        stack = reconfiguration_stack(mats.M, mats.J_task, mats.J_links, rtol=p.rtol)
-        yoshikawa = float(np.prod(p.scale * stack.task_singular_values[0]))
+        # Eq. 14-19 and RM: the DRM library, all points at once (the singular
+        # systems only: no matrix is kept); DRM then RM along the first axis, (2L, ...).
+        stack = reconfiguration_spectra(mats.M, mats.J_task, mats.J_links, rtol=p.rtol)
+        yoshikawa = math.prod(p.scale * s for s in stack.task_singular_values[0].tolist())
         k = stack.singular_values.shape[-1]
         sigma = p.scale * stack.singular_values.reshape(2 * L, k)
         rank = stack.rank.reshape(2 * L)
@@ -526,7 +534,7 @@ class HumanoidDrmEvaluator:
             time=float(time),
             support_side=support_side,
             toe_pivot=bool(toe_pivot),
-            coordinate_names=chain.coordinate_names,
+            coordinate_names=self._support_rooted.coordinate_names(support_side, toe_pivot),
             labels=self._labels,
             joint_names=self._joint_names[support_side],
             drmsi=float(volume[:L].sum()),

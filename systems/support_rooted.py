@@ -66,6 +66,7 @@ from models.humanoid import (
     HumanoidModel,
     paper_joint_names,
 )
+from systems import lapack_kernels
 
 TOE_PIVOT_COORDINATE = "toe_pivot"
 # Rows of a spatial velocity [w; v] (Drake's order) by name.
@@ -343,17 +344,7 @@ class SupportRootedDynamics:
         x_full = plant.GetPositionsAndVelocities(plant_context) if x is None else x
         q_full = x_full[:self._nq]
         v_full = x_full[self._nq:]
-
-        J_toe = plant.CalcJacobianSpatialVelocity(
-            context, JacobianWrtVariable.kV, foot, self._p_FootToe, world,
-            world)
-        A = J_toe[_CONSTRAINT_ROW_SLICE]         # pitch, x, z
-        A_b_inv = np.linalg.inv(A[:, self._base_index])
-        A_j = A[:, v_index]
-        T = T0.copy()
-        T[base_block] = -A_b_inv @ A_j
-        if toe_pivot:
-            T[self._base_index, 0] = A_b_inv[:, 0]
+        T, A, A_b_inv = self._velocity_map(context, support_side, toe_pivot)
 
         q_chain = q_full[q_index]
         v_chain = v_full[v_index]
@@ -368,3 +359,42 @@ class SupportRootedDynamics:
             dynamics=self, q_plant=q_full, A_b_inv=A_b_inv,
             actuator_columns=act_cols, plant_context=plant_context)
         return chain
+
+    def CalcVelocityMap(self, plant_context, support_side: str,
+                        toe_pivot: bool) -> np.ndarray:
+        """T (nv, nc) of the chain at the context's q: ``v_plant = T v_chain``.
+
+        The same matrix as ``Calc(...).T``, bit for bit (the base block's
+        inverse by the same LAPACK kernel, without numpy's wrapper:
+        systems.lapack_kernels), without the chain's q, v and lazy dynamics:
+        for a caller that needs only the velocity map (the DRM monitor).
+        plant_context is only read.
+        """
+        if support_side not in SIDES:
+            raise ValueError(f"support_side must be one of {SIDES}, got "
+                             f"{support_side!r}")
+        return self._velocity_map(plant_context, support_side, bool(toe_pivot),
+                                  inverse=lapack_kernels.inv)[0]
+
+    def coordinate_names(self, support_side: str, toe_pivot: bool) -> tuple[str, ...]:
+        """The chain's coordinate names (``SupportRootedChain.coordinate_names``)."""
+        return self._layout[support_side, bool(toe_pivot)][0]
+
+    def _velocity_map(self, context, support_side: str, toe_pivot: bool, *,
+                      inverse=np.linalg.inv):
+        """(T, A, A_b^-1): the velocity map, the constraint rows (pitch, x, z)
+        of the support toe's Jacobian and the inverse of their base block
+        (by ``inverse``)."""
+        _, v_index, _, _, T0, base_block = self._layout[support_side, toe_pivot]
+        world = self._world
+        J_toe = self._plant.CalcJacobianSpatialVelocity(
+            context, JacobianWrtVariable.kV, self._feet[support_side],
+            self._p_FootToe, world, world)
+        A = J_toe[_CONSTRAINT_ROW_SLICE]         # pitch, x, z
+        A_b_inv = inverse(A[:, self._base_index])
+        A_j = A[:, v_index]
+        T = T0.copy()
+        T[base_block] = -A_b_inv @ A_j
+        if toe_pivot:
+            T[self._base_index, 0] = A_b_inv[:, 0]
+        return T, A, A_b_inv

@@ -372,3 +372,83 @@ def test_left_singular_system_matches_the_svd_to_round_off(rows):
     assert np.all(np.abs(cosines - 1.0) < 1e-12) if rows > 1 else np.allclose(cosines, 1.0)
     np.testing.assert_allclose(np.einsum("kji,kjl->kil", u, u), np.broadcast_to(np.eye(rows), u.shape),
                                atol=1e-14)
+
+
+def _spectra_case(n=17, seed=5):
+    """An SPD M, a 3-row task and five 2-row links: zero, frozen by the task,
+    rows dependent modulo the task, small, generic."""
+    rng = np.random.default_rng(seed)
+    A = rng.standard_normal((n, n))
+    M = A @ A.T + n * np.eye(n)
+    J_task = rng.standard_normal((3, n))
+    J_links = rng.standard_normal((5, 2, n))
+    J_links[0] = 0.0                                   # cannot move: rank 0
+    J_links[1] = J_task[1:]                            # frozen by the task: rank 0 (DRM and RM)
+    J_links[2, 1] = 2.0 * J_links[2, 0] + J_task[2]    # rank 1 (modulo the task)
+    J_links[3] *= 1e-6                                 # small but real
+    return M, J_task, J_links
+
+
+def test_reconfiguration_spectra_equal_the_stack_to_round_off():
+    """The monitor's kernel (no matrices, closed-form 2 x 2 eigenvectors)
+    gives reconfiguration_stack's ranks, task singular values (bit for bit:
+    the same LAPACK call), singular values to a few eps * sigma_1 and axes up
+    to sign, including links of rank 0 and 1."""
+    M, J_task, J_links = _spectra_case()
+    spectra = drm.reconfiguration_spectra(M, J_task, J_links)
+    stack = drm.reconfiguration_stack(M, J_task, J_links)
+    np.testing.assert_array_equal(spectra.rank, stack.rank)
+    assert spectra.rank.tolist() == [[0, 0, 1, 2, 2], [0, 0, 1, 2, 2]]
+    np.testing.assert_array_equal(spectra.task_singular_values, stack.task_singular_values)
+    eps = np.finfo(float).eps
+    scale = np.maximum(stack.singular_values[..., :1], stack.task_singular_values[:, None, :1])
+    assert np.all(np.abs(spectra.singular_values - stack.singular_values) <= 16 * eps * scale)
+    counted = np.arange(2) < stack.rank[..., None]
+    relative = (np.abs(spectra.singular_values - stack.singular_values)[counted]
+                / stack.singular_values[counted])
+    assert np.all(relative < 1e-12)
+    cosines = np.abs(np.einsum("...ij,...ij->...j", spectra.axes, stack.axes))
+    assert np.all(np.abs(cosines[counted] - 1.0) < 1e-12)
+    np.testing.assert_allclose(spectra.axes.swapaxes(-1, -2) @ spectra.axes,
+                               np.broadcast_to(np.eye(2), spectra.axes.shape), atol=1e-15)
+
+
+def test_reconfiguration_spectra_take_the_stack_where_the_kernel_does_not_apply():
+    """A rank-deficient task, 3-row links and a batch go through
+    reconfiguration_stack: its numbers exactly; bad input gets its errors."""
+    M, J_task, J_links = _spectra_case()
+    deficient = J_task.copy()
+    deficient[2] = deficient[0] + deficient[1]
+    rng = np.random.default_rng(6)
+    cases = [(M, deficient, J_links),
+             (M, J_task, rng.standard_normal((4, 3, M.shape[0]))),
+             (np.stack([M, M]), np.stack([J_task, J_task]), np.stack([J_links, J_links]))]
+    for case in cases:
+        spectra = drm.reconfiguration_spectra(*case)
+        stack = drm.reconfiguration_stack(*case)
+        for name in ("axes", "singular_values", "rank", "task_singular_values"):
+            np.testing.assert_array_equal(getattr(spectra, name), getattr(stack, name))
+    bad = J_links.copy()
+    bad[2, 0, 3] = np.nan
+    with pytest.raises(ValueError, match="J_links contains non-finite"):
+        drm.reconfiguration_spectra(M, J_task, bad)
+
+
+def test_symmetric_2x2_eigenvectors_diagonalise():
+    """The closed-form eigenvectors: orthonormal, rotations, larger eigenvalue
+    first, diagonalising to round-off; the zero matrix gives the identity
+    (to cos(pi/2) = 6e-17)."""
+    rng = np.random.default_rng(9)
+    a = rng.standard_normal((50, 2, 3))
+    gram = a @ a.swapaxes(-1, -2)
+    gram[0] = 0.0
+    gram[1] = np.diag([2.0, 5.0])
+    u = drm._symmetric_2x2_eigenvectors(gram)
+    np.testing.assert_allclose(u[0], np.eye(2), rtol=0, atol=1e-16)
+    d = u.swapaxes(-1, -2) @ gram @ u
+    scale = np.abs(gram).max(axis=(-1, -2))
+    assert np.all(np.abs(d[:, 0, 1]) <= 8 * np.finfo(float).eps * scale)
+    assert np.all(d[:, 0, 0] >= d[:, 1, 1])
+    np.testing.assert_allclose(np.linalg.det(u), 1.0, atol=1e-15)
+    np.testing.assert_allclose(drm._largest_eigenvalue_2x2(gram), np.linalg.eigvalsh(gram)[:, -1],
+                               rtol=1e-14)
