@@ -660,13 +660,6 @@ def _symmetric_2x2_eigenvectors(gram: np.ndarray) -> np.ndarray:
     return np.cos(angle[..., None, None] + _ROTATION_PHASES)
 
 
-def _largest_eigenvalue_2x2(gram: np.ndarray) -> np.ndarray:
-    """Largest eigenvalue of a stack of symmetric 2 x 2 matrices:
-    ``(a + c) / 2 + hypot((a - c) / 2, b)`` for ``[[a, b], [b, c]]``."""
-    a, b, c = gram[..., 0, 0], gram[..., 0, 1], gram[..., 1, 1]
-    return 0.5 * (a + c) + np.hypot(0.5 * (a - c), b)
-
-
 class ReconfigurationSpectra(NamedTuple):
     """Eq 14 and RM for L links at one configuration, without the matrices: index 0 is DRM, 1 is RM.
 
@@ -697,11 +690,11 @@ def reconfiguration_spectra(M, J_task, J_links, *, rtol: float = DEFAULT_RTOL) -
     matrices ``Lambda_i`` and ``J_i (I - J_n^+ J_n)``, bit for bit), with
     numpy's LAPACK kernels called without numpy's Python wrappers
     (:mod:`systems.lapack_kernels`); then, instead of a symmetric eigensolver for
-    the links' 2 x 2 Gram matrices, their eigenvectors in closed form
-    (:func:`_symmetric_2x2_eigenvectors`), the singular values from the rows
-    ``u_j^T A`` as :func:`_left_singular_system` does, and the rank
-    reference ``sigma_1`` of each link's matrix before the projection from
-    the closed-form largest eigenvalue of its Gram matrix. Everything else
+    the links' 2 x 2 Gram matrices (after and before the projection: the
+    largest singular value before it is a rank reference), their
+    eigenvectors in closed form (:func:`_symmetric_2x2_eigenvectors`) and the
+    singular values from the rows ``u_j^T A``, as :func:`_left_singular_system`
+    does. Everything else
     (batches, p != 2, fewer joints than rows, a task whose rank the rule
     does not find full, non-finite results) goes through
     :func:`reconfiguration_stack` (its numbers, its errors for bad input).
@@ -745,24 +738,29 @@ def _planar_spectra(M, J_task, J_links, rtol: float) -> ReconfigurationSpectra |
     # The task's SVD, J_n M^-1 = U S V^T (resp. J_n): with full rank (the rank
     # rule keeps all m singular values) its null-space projector is I - V V^T.
     _, task_sigma, task_vh = svd_reduced(transposed[:, :, :m].swapaxes(-1, -2))
-    if not (task_sigma[:, -1] > rtol * task_sigma[:, 0]).all():
+    (dynamic_first, *_, dynamic_last), (kinematic_first, *_, kinematic_last) = task_sigma.tolist()
+    if not (dynamic_last > rtol * dynamic_first and kinematic_last > rtol * kinematic_first):
         return None
     projectors = _identity(n) - task_vh.swapaxes(-1, -2) @ task_vh
-    # Eq 14 and RM, per link: [Lambda_i; J_i (I - J_n^+ J_n)] = [J_i M^-1; J_i] [P_dyn; P_kin]
-    # (reconfiguration_stack's products, the same numbers).
-    before = transposed[:, :, m:].swapaxes(-1, -2).reshape(2, L, p, n)
-    projected = before @ projectors[:, None]
-    axes = _symmetric_2x2_eigenvectors(projected @ projected.swapaxes(-1, -2))
-    rows = axes.swapaxes(-1, -2) @ projected                # rows sigma_j v_j^T
-    sigma = np.sqrt(np.einsum("...ij,...ij->...i", rows, rows))
-    sigma1_before = np.sqrt(_largest_eigenvalue_2x2(before @ before.swapaxes(-1, -2)))
+    # both[1] = the links' matrices before the projection, [J_i M^-1; J_i] (2, L, p, n);
+    # both[0] = after it, [Lambda_i; J_i (I - J_n^+ J_n)] = both[1] [P_dyn; P_kin]
+    # (eq 14 and RM: reconfiguration_stack's products, the same numbers).
+    both = np.empty((2, 2, L, p, n))
+    both[1].reshape(2, L * p, n)[...] = transposed[:, :, m:].swapaxes(-1, -2)
+    np.matmul(both[1], projectors[:, None], out=both[0])
+    # The left singular systems of all of them (the largest singular value
+    # before the projection is a rank reference).
+    axes = _symmetric_2x2_eigenvectors(both @ both.swapaxes(-1, -2))
+    rows = axes.swapaxes(-1, -2) @ both                     # rows sigma_j v_j^T
+    sigma_both = np.sqrt(np.einsum("...ij,...ij->...i", rows, rows))
+    sigma = sigma_both[0]
     # Rank references (module docstring): the matrix itself, the link's
     # matrix before the projection and the task's, whichever is largest.
-    reference = np.maximum(np.maximum(sigma1_before, task_sigma[:, :1]), sigma[..., 0])
+    reference = np.maximum(np.maximum(sigma_both[1, ..., 0], task_sigma[:, :1]), sigma[..., 0])
     rank = (sigma > rtol * reference[..., None]).sum(axis=-1)
     if not math.isfinite(sigma.sum()):
         return None
-    return ReconfigurationSpectra(axes=axes, singular_values=sigma, rank=rank,
+    return ReconfigurationSpectra(axes=axes[0], singular_values=sigma, rank=rank,
                                   task_singular_values=task_sigma)
 
 

@@ -550,6 +550,42 @@ class HumanoidDrmEvaluator:
             scaled_singular_values=sigma,
         )
 
+    def drawing_vector(self, sample: DrmSample) -> np.ndarray:
+        """What a DrmSample holds beyond its ``vector()``, as one vector:
+        [time, p_WC (L x 3), axes (2L x p x p), scaled singular values (2L x p)],
+        row-major (:meth:`SampleFromVectors` reads it back)."""
+        return np.concatenate(((sample.time,), sample.p_WC.ravel(), sample.axes.ravel(),
+                               sample.scaled_singular_values.ravel()))
+
+    def SampleFromVectors(self, vector, drawing) -> DrmSample:
+        """The DrmSample whose ``vector()`` and :meth:`drawing_vector` these are (the same numbers)."""
+        L, p = self.num_links, len(self._params.link_rows)
+        # Copies: the arguments may be views of a Context's discrete state.
+        vector, drawing = np.array(vector, dtype=float), np.array(drawing, dtype=float)
+        support_side = "left" if vector[4 * L + 4] > 0.5 else "right"
+        toe_pivot = bool(vector[4 * L + 3] > 0.5)
+        rank = vector[2 + 2 * L:2 + 4 * L].astype(int)
+        end_p, end_axes = 1 + 3 * L, 1 + 3 * L + 2 * L * p * p
+        return DrmSample(
+            time=float(drawing[0]),
+            support_side=support_side,
+            toe_pivot=toe_pivot,
+            coordinate_names=self._support_rooted.coordinate_names(support_side, toe_pivot),
+            labels=self._labels,
+            joint_names=self._joint_names[support_side],
+            drmsi=float(vector[0]),
+            rmsi=float(vector[1]),
+            drmm=vector[2:2 + L],
+            rmm=vector[2 + L:2 + 2 * L],
+            drm_rank=rank[:L],
+            rm_rank=rank[L:],
+            dynamic_manipulability=float(vector[2 + 4 * L]),
+            p_WC=drawing[1:end_p].reshape(L, 3),
+            axes=drawing[end_p:end_axes].reshape(2 * L, p, p),
+            rows_in_world=self._E,
+            scaled_singular_values=drawing[end_axes:].reshape(2 * L, p),
+        )
+
 
 class DrmMonitor(ProjectLeafSystem):
     """Samples DRM and RM along the support-rooted chain of the walking humanoid.
@@ -573,11 +609,19 @@ class DrmMonitor(ProjectLeafSystem):
         ``rm_ellipsoids``: per point the centre in world [m], principal axes,
         scaled radii and dimension), for drawing.
 
-    State: an abstract DrmSample, recomputed by a periodic unrestricted update
-    every ``params.period_s`` (and at initialization, so outputs are valid at
-    t = 0), and its ``drm_vector`` in a discrete state group written by the
-    same update, so that the ``drm_vector`` output is a state output port
-    (served by Drake: no Python call per evaluation, e.g. by its logger).
+    State: the sample's numbers in two discrete groups, recomputed by a
+    periodic discrete update every ``params.period_s`` (and at
+    initialization, so outputs are valid at t = 0): its ``drm_vector``, so
+    that the ``drm_vector`` output is a state output port (served by Drake:
+    no Python call per evaluation, e.g. by its logger), and the rest of the
+    DrmSample (:meth:`HumanoidDrmEvaluator.drawing_vector`: time, centres,
+    axes, radii). The ``drm_ellipsoids`` output rebuilds the DrmSample from
+    them, in a cache entry, only when it is read (by the Meshcat drawing).
+    A discrete update rides along with the plant's and the controller's at
+    the same times; an unrestricted one (what this monitor used) made the
+    Simulator copy the whole diagram's state, invalidate every cache in it
+    and ask every system for witness functions at each sample, which cost
+    about as much as the evaluation itself (docs/performance.md).
 
     The plant context the kinematics and M(q) are evaluated in lives in a
     cache entry of the monitor's own Context (``plant_context``, depending on
@@ -606,15 +650,19 @@ class DrmMonitor(ProjectLeafSystem):
             prerequisites_of_calc={self.input_port_ticket(self._state_input.get_index())})
         # Model value: evaluate at the plant's default configuration, right support, flat.
         model_sample = self._evaluator.Evaluate(default_plant_context, "right", False)
-        self._sample_state = self.DeclareAbstractState(AbstractValue.Make(model_sample))
         self._names = self._vector_names()
         self._vector_state = self.DeclareDiscreteState(model_sample.vector())
-        self.DeclareInitializationUnrestrictedUpdateEvent(self._Update)
-        self.DeclarePeriodicUnrestrictedUpdateEvent(
+        self._drawing_state = self.DeclareDiscreteState(
+            self._evaluator.drawing_vector(model_sample))
+        self.DeclareInitializationDiscreteUpdateEvent(self._Update)
+        self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self._params.period_s, offset_sec=0.0, update=self._Update)
         self._drm_vector_output = self.DeclareStateOutputPort("drm_vector", self._vector_state)
-        self._drm_ellipsoids_output = self.DeclareStateOutputPort(
-            "drm_ellipsoids", self._sample_state)
+        self._drm_ellipsoids_output = self.DeclareAbstractOutputPort(
+            "drm_ellipsoids", alloc=AbstractValue.Make(model_sample).Clone,
+            calc=self._CalcSample,
+            prerequisites_of_calc={self.discrete_state_ticket(self._vector_state),
+                                   self.discrete_state_ticket(self._drawing_state)})
 
     @property
     def params(self) -> DrmMonitorParams:
@@ -643,13 +691,18 @@ class DrmMonitor(ProjectLeafSystem):
         self._plant.SetPositionsAndVelocities(value.get_mutable_value(),
                                               self._state_input.Eval(context))
 
-    def _Update(self, context, state):
+    def _Update(self, context, discrete_state):
         report = self._gait_report_input.Eval(context)
         plant_context = self._plant_context_cache.Eval(context)
         sample = self._evaluator.Evaluate(plant_context, report.support_side,
                                           bool(report.toe_pivot), context.get_time())
-        state.get_mutable_abstract_state(int(self._sample_state)).set_value(sample)
-        state.get_mutable_discrete_state().set_value(self._vector_state, sample.vector())
+        discrete_state.set_value(self._vector_state, sample.vector())
+        discrete_state.set_value(self._drawing_state, self._evaluator.drawing_vector(sample))
+
+    def _CalcSample(self, context, value):
+        value.set_value(self._evaluator.SampleFromVectors(
+            context.get_discrete_state(self._vector_state).value(),
+            context.get_discrete_state(self._drawing_state).value()))
 
     def get_state_input_port(self):
         return self._state_input

@@ -450,5 +450,4 @@ def test_symmetric_2x2_eigenvectors_diagonalise():
     assert np.all(np.abs(d[:, 0, 1]) <= 8 * np.finfo(float).eps * scale)
     assert np.all(d[:, 0, 0] >= d[:, 1, 1])
     np.testing.assert_allclose(np.linalg.det(u), 1.0, atol=1e-15)
-    np.testing.assert_allclose(drm._largest_eigenvalue_2x2(gram), np.linalg.eigvalsh(gram)[:, -1],
-                               rtol=1e-14)
+    np.testing.assert_allclose(d[:, 0, 0], np.linalg.eigvalsh(gram)[:, -1], rtol=1e-14, atol=1e-300)

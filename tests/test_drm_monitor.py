@@ -406,3 +406,35 @@ def test_monitor_keeps_its_plant_context_in_its_context(free):
     values = [monitor.get_output_port(0).Eval(c)[0] for c in contexts]
     assert values[0] != values[1]
     np.testing.assert_array_equal(values, expected)
+
+
+def test_sample_round_trips_through_the_discrete_state(free):
+    """The monitor keeps a sample as two discrete vectors (no abstract state,
+    no unrestricted update: those make the Simulator copy and invalidate the
+    whole diagram's state at every sample); the drm_ellipsoids output rebuilds
+    the very sample that Evaluate gives, field by field, bit for bit."""
+    plant, model, _ = free
+    monitor = DrmMonitor(plant=plant, humanoid=model,
+                         gait_report_model=initial_report(GaitStateParams()))
+    assert monitor.num_abstract_states() == 0
+    evaluator = monitor.evaluator
+    plant_context = plant.CreateDefaultContext()
+    _bent_state(plant, model, plant_context, "left", 0.15)
+    sample = evaluator.Evaluate(plant_context, "left", True, time=0.25)
+    rebuilt = evaluator.SampleFromVectors(sample.vector(), evaluator.drawing_vector(sample))
+    for field in dataclasses.fields(sample):
+        mine, theirs = getattr(rebuilt, field.name), getattr(sample, field.name)
+        if isinstance(theirs, np.ndarray):
+            assert mine.dtype == theirs.dtype and np.array_equal(mine, theirs), field.name
+        else:
+            assert mine == theirs, field.name
+    report = dataclasses.replace(initial_report(GaitStateParams()), support_side="left", toe_pivot=True)
+    context = monitor.CreateDefaultContext()
+    monitor.get_input_port(0).FixValue(context, plant.GetPositionsAndVelocities(plant_context))
+    monitor.get_input_port(1).FixValue(context, report)
+    monitor.ExecuteInitializationEvents(context)
+    output = monitor.get_drm_ellipsoids_output_port().Eval(context)
+    np.testing.assert_array_equal(output.scaled_singular_values, sample.scaled_singular_values)
+    np.testing.assert_array_equal(output.p_WC, sample.p_WC)
+    assert output.drm_ellipsoids[1].dimension == sample.drm_ellipsoids[1].dimension
+    assert (output.support_side, output.toe_pivot, output.time) == ("left", True, 0.0)
