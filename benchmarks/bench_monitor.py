@@ -7,8 +7,10 @@ Prints (and with --json PATH writes), from the fastest of ``--repeats``
 alternating runs of each kind, the wall time per monitor evaluation
 (support-rooted chain + DRM/RM of every intermediate point + ellipsoid
 frames), split into its parts, and the real-time factor of the walking
-diagram without and with the monitor. Target (issue 5): the monitor no more
-than doubles the walk's cost, i.e. wall(with) / wall(without) <= 2.
+diagram without and with the monitor, with the ratio of their wall times
+and of their CPU times (process time: less moved by other processes on a
+shared machine). Targets: issue 5, the monitor no more than doubles the
+walk's cost; issue 12, wall(with) / wall(without) <= 1.35.
 """
 
 import argparse
@@ -30,10 +32,10 @@ def _walk(scenario, duration_s: float, monitor: bool):
     root = simulator.get_mutable_context()
     handles.set_initial_state(root)
     simulator.Initialize()
-    start = time.perf_counter()
+    start, start_cpu = time.perf_counter(), time.process_time()
     simulator.AdvanceTo(duration_s)
-    wall = time.perf_counter() - start
-    return wall, handles, root
+    wall, cpu = time.perf_counter() - start, time.process_time() - start_cpu
+    return wall, cpu, handles, root
 
 
 def main(argv=None) -> int:
@@ -50,12 +52,16 @@ def main(argv=None) -> int:
 
     # Walks: without and with the monitor (same scenario, same duration),
     # alternating; the machine may be shared, so the fastest of each counts.
-    walls_without, walls_with = [], []
+    walls_without, walls_with, cpus_without, cpus_with = [], [], [], []
     for _ in range(max(1, args.repeats)):
-        walls_without.append(_walk(load_scenario(args.scenario), args.duration, monitor=False)[0])
-        wall, handles, root = _walk(load_scenario(args.scenario), args.duration, monitor=True)
+        wall, cpu, _, _ = _walk(load_scenario(args.scenario), args.duration, monitor=False)
+        walls_without.append(wall)
+        cpus_without.append(cpu)
+        wall, cpu, handles, root = _walk(load_scenario(args.scenario), args.duration, monitor=True)
         walls_with.append(wall)
+        cpus_with.append(cpu)
     wall_without, wall_with = min(walls_without), min(walls_with)
+    cpu_without, cpu_with = min(cpus_without), min(cpus_with)
     monitor = handles.extras["drm_monitor"]
     samples = int(round(args.duration / monitor.params.period_s)) + 1
 
@@ -100,6 +106,9 @@ def main(argv=None) -> int:
         "realtime_factor_without": args.duration / wall_without,
         "realtime_factor_with": args.duration / wall_with,
         "cost_ratio_with_over_without": wall_with / wall_without,
+        "cpus_without_monitor_s": cpus_without,
+        "cpus_with_monitor_s": cpus_with,
+        "cpu_ratio_with_over_without": cpu_with / cpu_without,
         "monitor_evaluation_ms": 1e3 * (per_eval - per_set),
         "support_rooted_chain_ms": 1e3 * (per_chain - per_set),
         "chain_plus_jacobians_ms": 1e3 * (per_matrices - per_set),
@@ -109,7 +118,8 @@ def main(argv=None) -> int:
     print(f"  without monitor: wall {wall_without:6.2f} s  real-time factor {result['realtime_factor_without']:.3f}")
     print(f"  with monitor   : wall {wall_with:6.2f} s  real-time factor {result['realtime_factor_with']:.3f}"
           f"  (every {1e3 * monitor.params.period_s:g} ms, {samples} samples)")
-    print(f"  cost ratio with / without: {result['cost_ratio_with_over_without']:.2f} (issue 12 target <= 1.35)")
+    print(f"  cost ratio with / without: {result['cost_ratio_with_over_without']:.2f} (issue 12 target <= 1.35); "
+          f"CPU time {cpu_with:.2f} s / {cpu_without:.2f} s = {result['cpu_ratio_with_over_without']:.2f}")
     print(f"monitor evaluation: {result['monitor_evaluation_ms']:.3f} ms "
           f"(support-rooted chain {result['support_rooted_chain_ms']:.3f} ms, "
           f"chain + Jacobians {result['chain_plus_jacobians_ms']:.3f} ms, "

@@ -455,11 +455,11 @@ class HumanoidDrmEvaluator:
         # Per-sample constants: DRM and RM stacked (2L), the singular-value index.
         self._origin = np.zeros(3)
         self._world = plant.world_frame()
-        self._index = np.arange(6)[None, :]
+        self._rows2 = np.arange(2 * self.num_links)
         if self._dims is not None:
             self._dims2 = np.concatenate([self._dims, self._dims])
             self._ball2 = np.concatenate([self._ball, self._ball])
-            self._use2 = np.arange(6)[None, :] < self._dims2[:, None]
+            self._last_counted2 = self._dims2 - 1
         # Embeds the link rows into world 3-vectors: E (3 x p).
         self._E = np.zeros((3, len(p.link_rows)))
         for j, row in enumerate(p.link_rows):
@@ -516,17 +516,18 @@ class HumanoidDrmEvaluator:
         k = stack.singular_values.shape[-1]
         sigma = p.scale * stack.singular_values.reshape(2 * L, k)
         rank = stack.rank.reshape(2 * L)
-        counted = self._index[:, :k] < rank[:, None]
+        # products[:, j] = the product of the j + 1 largest radii.
+        products = np.cumprod(sigma, axis=-1)
         # The product of the counted radii (0 for a point).
-        measure = np.where(counted, sigma, 1.0).prod(axis=-1) * (rank > 0)
+        measure = np.where(rank > 0, products[self._rows2, rank - 1], 0.0)
         if self._dims is None:
             # Each sample's rank as the dimension (systems.drm.shape_index).
             volume = unit_ball_volume(rank) * measure
         else:
             # Fixed dimensions d_i (eq. 26): the d_i largest radii, 0 below rank d_i.
-            volume = np.where(rank >= self._dims2,
-                              self._ball2 * np.where(self._use2[:, :k], sigma, 1.0).prod(axis=-1),
+            volume = np.where(rank >= self._dims2, self._ball2 * products[self._rows2, self._last_counted2],
                               0.0)
+        drmsi, rmsi = volume.reshape(2, L).sum(axis=-1).tolist()
         world = self._world
         p_WC = np.array([self._plant.CalcPointsPositions(plant_context, frame, self._origin, world)[:, 0]
                          for frame in self._link_frames[support_side]])
@@ -537,8 +538,8 @@ class HumanoidDrmEvaluator:
             coordinate_names=self._support_rooted.coordinate_names(support_side, toe_pivot),
             labels=self._labels,
             joint_names=self._joint_names[support_side],
-            drmsi=float(volume[:L].sum()),
-            rmsi=float(volume[L:].sum()),
+            drmsi=drmsi,
+            rmsi=rmsi,
             drmm=measure[:L],
             rmm=measure[L:],
             drm_rank=rank[:L],
