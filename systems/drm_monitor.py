@@ -529,8 +529,9 @@ class HumanoidDrmEvaluator:
                               0.0)
         drmsi, rmsi = volume.reshape(2, L).sum(axis=-1).tolist()
         world = self._world
-        p_WC = np.array([self._plant.CalcPointsPositions(plant_context, frame, self._origin, world)[:, 0]
-                         for frame in self._link_frames[support_side]])
+        # (3, 1) columns side by side, read as rows (L, 3).
+        p_WC = np.concatenate([self._plant.CalcPointsPositions(plant_context, frame, self._origin, world)
+                               for frame in self._link_frames[support_side]], axis=1).T
         return DrmSample(
             time=float(time),
             support_side=support_side,
