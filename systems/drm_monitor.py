@@ -291,8 +291,8 @@ class DrmSample:
                 value.flags.writeable = False
 
     def __deepcopy__(self, memo):
-        # Drake clones abstract state values (deepcopy for Python objects) at
-        # every unrestricted update; a frozen sample with read-only arrays
+        # Drake clones abstract values (deepcopy for Python objects), e.g. an
+        # output port's cached sample; a frozen sample with read-only arrays
         # needs no copy.
         return self
 

@@ -17,7 +17,7 @@ class _CountingSystem(ProjectLeafSystem):
     """A 1 ms periodic unrestricted update (x <- x + 1) that counts the witness queries.
 
     Drake's Simulator asks for the witness functions again after each
-    unrestricted update (as the gait-state and DRM monitor systems make).
+    unrestricted update (as the gait-state system makes).
     """
 
     def __init__(self):
