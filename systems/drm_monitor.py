@@ -81,6 +81,7 @@ Units: Lambda_i maps a torque [N m] to an acceleration [m/s^2], so a radius is
 
 import dataclasses
 import functools
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -90,7 +91,7 @@ from pydrake.geometry import Rgba, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import ValueProducer
 
-from systems.drm import DEFAULT_RTOL, PAPER_SCALE, reconfiguration_stack, unit_ball_volume
+from systems.drm import DEFAULT_RTOL, PAPER_SCALE, reconfiguration_spectra, unit_ball_volume
 from systems.drm_drake import ROW_INDEX, DrmEvaluator, LinkPoint
 from systems.leaf_system import ProjectLeafSystem
 from systems.support_rooted import SupportRootedDynamics
@@ -290,8 +291,8 @@ class DrmSample:
                 value.flags.writeable = False
 
     def __deepcopy__(self, memo):
-        # Drake clones abstract state values (deepcopy for Python objects) at
-        # every unrestricted update; a frozen sample with read-only arrays
+        # Drake clones abstract values (deepcopy for Python objects), e.g. an
+        # output port's cached sample; a frozen sample with read-only arrays
         # needs no copy.
         return self
 
@@ -342,12 +343,13 @@ class DrmSample:
 
     def vector(self) -> np.ndarray:
         """The ``drm_vector`` layout (see :meth:`DrmMonitor.vector_names`)."""
+        # One concatenation (the integer ranks become floats in it).
         return np.concatenate([
-            [self.drmsi, self.rmsi],
+            (self.drmsi, self.rmsi),
             self.drmm, self.rmm,
-            self.drm_rank.astype(float), self.rm_rank.astype(float),
-            [self.dynamic_manipulability, 1.0 if self.toe_pivot else 0.0,
-             1.0 if self.support_side == "left" else 0.0],
+            self.drm_rank, self.rm_rank,
+            (self.dynamic_manipulability, 1.0 if self.toe_pivot else 0.0,
+             1.0 if self.support_side == "left" else 0.0),
         ])
 
 
@@ -453,11 +455,11 @@ class HumanoidDrmEvaluator:
         # Per-sample constants: DRM and RM stacked (2L), the singular-value index.
         self._origin = np.zeros(3)
         self._world = plant.world_frame()
-        self._index = np.arange(6)[None, :]
+        self._rows2 = np.arange(2 * self.num_links)
         if self._dims is not None:
             self._dims2 = np.concatenate([self._dims, self._dims])
             self._ball2 = np.concatenate([self._ball, self._ball])
-            self._use2 = np.arange(6)[None, :] < self._dims2[:, None]
+            self._last_counted2 = self._dims2 - 1
         # Embeds the link rows into world 3-vectors: E (3 x p).
         self._E = np.zeros((3, len(p.link_rows)))
         for j, row in enumerate(p.link_rows):
@@ -490,47 +492,55 @@ class HumanoidDrmEvaluator:
         if support_side not in SIDES:
             raise ValueError(f"support_side must be 'left' or 'right', got {support_side!r}")
         chain = self._support_rooted.Calc(plant_context, support_side, bool(toe_pivot))
-        mats = self._evaluators[support_side].CalcMatrices(plant_context, T=chain.T)
-        atol = self._params.jacobian_atol
-        mats.J_task[np.abs(mats.J_task) < atol] = 0.0
-        mats.J_links[np.abs(mats.J_links) < atol] = 0.0
-        return chain, mats
+        return chain, self._matrices(plant_context, support_side, chain.T)
+
+    def _matrices(self, plant_context, support_side: str, T: np.ndarray):
+        """The DrmMatrices of :meth:`CalcMatrices` for the chain's velocity map T."""
+        return self._evaluators[support_side].CalcMatrices(
+            plant_context, T=T, zero_below=self._params.jacobian_atol)
 
     def Evaluate(self, plant_context, support_side: str, toe_pivot: bool, time: float = 0.0) -> DrmSample:
         """All indices at the configuration held in ``plant_context``."""
-        chain, mats = self.CalcMatrices(plant_context, support_side, toe_pivot)
+        if support_side not in SIDES:
+            raise ValueError(f"support_side must be 'left' or 'right', got {support_side!r}")
+        toe_pivot = bool(toe_pivot)
+        # Only the chain's velocity map is needed (not its q, v or dynamics).
+        mats = self._matrices(plant_context, support_side, self._support_rooted.CalcVelocityMap(
+            plant_context, support_side, toe_pivot))
         p = self._params
         L = self.num_links
-        # Eq. 14-19 and RM: the DRM library, all points at once; DRM then RM
-        # along the first axis, (2L, ...).
-        stack = reconfiguration_stack(mats.M, mats.J_task, mats.J_links, rtol=p.rtol)
-        yoshikawa = float(np.prod(p.scale * stack.task_singular_values[0]))
+        # Eq. 14-19 and RM: the DRM library, all points at once (the singular
+        # systems only: no matrix is kept); DRM then RM along the first axis, (2L, ...).
+        stack = reconfiguration_spectra(mats.M, mats.J_task, mats.J_links, rtol=p.rtol)
+        yoshikawa = math.prod(p.scale * s for s in stack.task_singular_values[0].tolist())
         k = stack.singular_values.shape[-1]
         sigma = p.scale * stack.singular_values.reshape(2 * L, k)
         rank = stack.rank.reshape(2 * L)
-        counted = self._index[:, :k] < rank[:, None]
+        # products[:, j] = the product of the j + 1 largest radii.
+        products = np.cumprod(sigma, axis=-1)
         # The product of the counted radii (0 for a point).
-        measure = np.where(counted, sigma, 1.0).prod(axis=-1) * (rank > 0)
+        measure = np.where(rank > 0, products[self._rows2, rank - 1], 0.0)
         if self._dims is None:
             # Each sample's rank as the dimension (systems.drm.shape_index).
             volume = unit_ball_volume(rank) * measure
         else:
             # Fixed dimensions d_i (eq. 26): the d_i largest radii, 0 below rank d_i.
-            volume = np.where(rank >= self._dims2,
-                              self._ball2 * np.where(self._use2[:, :k], sigma, 1.0).prod(axis=-1),
+            volume = np.where(rank >= self._dims2, self._ball2 * products[self._rows2, self._last_counted2],
                               0.0)
+        drmsi, rmsi = volume.reshape(2, L).sum(axis=-1).tolist()
         world = self._world
-        p_WC = np.array([self._plant.CalcPointsPositions(plant_context, frame, self._origin, world)[:, 0]
-                         for frame in self._link_frames[support_side]])
+        # (3, 1) columns side by side, read as rows (L, 3).
+        p_WC = np.concatenate([self._plant.CalcPointsPositions(plant_context, frame, self._origin, world)
+                               for frame in self._link_frames[support_side]], axis=1).T
         return DrmSample(
             time=float(time),
             support_side=support_side,
             toe_pivot=bool(toe_pivot),
-            coordinate_names=chain.coordinate_names,
+            coordinate_names=self._support_rooted.coordinate_names(support_side, toe_pivot),
             labels=self._labels,
             joint_names=self._joint_names[support_side],
-            drmsi=float(volume[:L].sum()),
-            rmsi=float(volume[L:].sum()),
+            drmsi=drmsi,
+            rmsi=rmsi,
             drmm=measure[:L],
             rmm=measure[L:],
             drm_rank=rank[:L],
@@ -540,6 +550,42 @@ class HumanoidDrmEvaluator:
             axes=stack.axes.reshape((2 * L,) + stack.axes.shape[-2:]),
             rows_in_world=self._E,
             scaled_singular_values=sigma,
+        )
+
+    def drawing_vector(self, sample: DrmSample) -> np.ndarray:
+        """What a DrmSample holds beyond its ``vector()``, as one vector:
+        [time, p_WC (L x 3), axes (2L x p x p), scaled singular values (2L x p)],
+        row-major (:meth:`SampleFromVectors` reads it back)."""
+        return np.concatenate(((sample.time,), sample.p_WC.ravel(), sample.axes.ravel(),
+                               sample.scaled_singular_values.ravel()))
+
+    def SampleFromVectors(self, vector, drawing) -> DrmSample:
+        """The DrmSample whose ``vector()`` and :meth:`drawing_vector` these are (the same numbers)."""
+        L, p = self.num_links, len(self._params.link_rows)
+        # Copies: the arguments may be views of a Context's discrete state.
+        vector, drawing = np.array(vector, dtype=float), np.array(drawing, dtype=float)
+        support_side = "left" if vector[4 * L + 4] > 0.5 else "right"
+        toe_pivot = bool(vector[4 * L + 3] > 0.5)
+        rank = vector[2 + 2 * L:2 + 4 * L].astype(int)
+        end_p, end_axes = 1 + 3 * L, 1 + 3 * L + 2 * L * p * p
+        return DrmSample(
+            time=float(drawing[0]),
+            support_side=support_side,
+            toe_pivot=toe_pivot,
+            coordinate_names=self._support_rooted.coordinate_names(support_side, toe_pivot),
+            labels=self._labels,
+            joint_names=self._joint_names[support_side],
+            drmsi=float(vector[0]),
+            rmsi=float(vector[1]),
+            drmm=vector[2:2 + L],
+            rmm=vector[2 + L:2 + 2 * L],
+            drm_rank=rank[:L],
+            rm_rank=rank[L:],
+            dynamic_manipulability=float(vector[2 + 4 * L]),
+            p_WC=drawing[1:end_p].reshape(L, 3),
+            axes=drawing[end_p:end_axes].reshape(2 * L, p, p),
+            rows_in_world=self._E,
+            scaled_singular_values=drawing[end_axes:].reshape(2 * L, p),
         )
 
 
@@ -565,11 +611,19 @@ class DrmMonitor(ProjectLeafSystem):
         ``rm_ellipsoids``: per point the centre in world [m], principal axes,
         scaled radii and dimension), for drawing.
 
-    State: an abstract DrmSample, recomputed by a periodic unrestricted update
-    every ``params.period_s`` (and at initialization, so outputs are valid at
-    t = 0), and its ``drm_vector`` in a discrete state group written by the
-    same update, so that the ``drm_vector`` output is a state output port
-    (served by Drake: no Python call per evaluation, e.g. by its logger).
+    State: the sample's numbers in two discrete groups, recomputed by a
+    periodic discrete update every ``params.period_s`` (and at
+    initialization, so outputs are valid at t = 0): its ``drm_vector``, so
+    that the ``drm_vector`` output is a state output port (served by Drake:
+    no Python call per evaluation, e.g. by its logger), and the rest of the
+    DrmSample (:meth:`HumanoidDrmEvaluator.drawing_vector`: time, centres,
+    axes, radii). The ``drm_ellipsoids`` output rebuilds the DrmSample from
+    them, in a cache entry, only when it is read (by the Meshcat drawing).
+    A discrete update rides along with the plant's and the controller's at
+    the same times; an unrestricted one (what this monitor used) made the
+    Simulator copy the whole diagram's state, invalidate every cache in it
+    and ask every system for witness functions at each sample, which cost
+    about as much as the evaluation itself (docs/performance.md).
 
     The plant context the kinematics and M(q) are evaluated in lives in a
     cache entry of the monitor's own Context (``plant_context``, depending on
@@ -598,15 +652,19 @@ class DrmMonitor(ProjectLeafSystem):
             prerequisites_of_calc={self.input_port_ticket(self._state_input.get_index())})
         # Model value: evaluate at the plant's default configuration, right support, flat.
         model_sample = self._evaluator.Evaluate(default_plant_context, "right", False)
-        self._sample_state = self.DeclareAbstractState(AbstractValue.Make(model_sample))
         self._names = self._vector_names()
         self._vector_state = self.DeclareDiscreteState(model_sample.vector())
-        self.DeclareInitializationUnrestrictedUpdateEvent(self._Update)
-        self.DeclarePeriodicUnrestrictedUpdateEvent(
+        self._drawing_state = self.DeclareDiscreteState(
+            self._evaluator.drawing_vector(model_sample))
+        self.DeclareInitializationDiscreteUpdateEvent(self._Update)
+        self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self._params.period_s, offset_sec=0.0, update=self._Update)
         self._drm_vector_output = self.DeclareStateOutputPort("drm_vector", self._vector_state)
-        self._drm_ellipsoids_output = self.DeclareStateOutputPort(
-            "drm_ellipsoids", self._sample_state)
+        self._drm_ellipsoids_output = self.DeclareAbstractOutputPort(
+            "drm_ellipsoids", alloc=AbstractValue.Make(model_sample).Clone,
+            calc=self._CalcSample,
+            prerequisites_of_calc={self.discrete_state_ticket(self._vector_state),
+                                   self.discrete_state_ticket(self._drawing_state)})
 
     @property
     def params(self) -> DrmMonitorParams:
@@ -635,13 +693,18 @@ class DrmMonitor(ProjectLeafSystem):
         self._plant.SetPositionsAndVelocities(value.get_mutable_value(),
                                               self._state_input.Eval(context))
 
-    def _Update(self, context, state):
+    def _Update(self, context, discrete_state):
         report = self._gait_report_input.Eval(context)
         plant_context = self._plant_context_cache.Eval(context)
         sample = self._evaluator.Evaluate(plant_context, report.support_side,
                                           bool(report.toe_pivot), context.get_time())
-        state.get_mutable_abstract_state(int(self._sample_state)).set_value(sample)
-        state.get_mutable_discrete_state().set_value(self._vector_state, sample.vector())
+        discrete_state.set_value(self._vector_state, sample.vector())
+        discrete_state.set_value(self._drawing_state, self._evaluator.drawing_vector(sample))
+
+    def _CalcSample(self, context, value):
+        value.set_value(self._evaluator.SampleFromVectors(
+            context.get_discrete_state(self._vector_state).value(),
+            context.get_discrete_state(self._drawing_state).value()))
 
     def get_state_input_port(self):
         return self._state_input
