@@ -87,11 +87,48 @@ TABLE_REWRITE_PERIOD_S = 5.0
 
 
 class _Interrupted(Exception):
-    """SIGTERM, treated like Ctrl-C (exit status 130, as every vls-* program)."""
+    """SIGINT or SIGTERM while the sweep runs (exit status 130, as every vls-* program)."""
 
     def __init__(self, signum):
         super().__init__(signal.Signals(signum).name)
         self.signum = signum
+
+
+class _SignalLatch:
+    """SIGINT and SIGTERM while the sweep runs: raise `_Interrupted` at once, and remember it.
+
+    Python loses an exception raised by a signal handler when the signal
+    lands while a garbage-collector callback or a ``__del__`` runs (it prints
+    "Exception ignored in ..." and goes on; Dask's ``GCDiagnosis`` callback
+    is one, seen in CI: the Ctrl-C was swallowed and the sweep ran to its
+    end). So the handler also records the signal, and the sweep calls
+    ``raise_if_signalled()`` after each finished run: a lost interrupt ends
+    the sweep at the next finished run instead of never.
+    """
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self):
+        self.signum = None
+        self._previous = {}
+
+    def _handle(self, signum, frame):
+        self.signum = signum
+        raise _Interrupted(signum)
+
+    def raise_if_signalled(self) -> None:
+        if self.signum is not None:
+            raise _Interrupted(self.signum)
+
+    def install(self) -> "_SignalLatch":
+        for signum in self.SIGNALS:
+            self._previous[signum] = signal.signal(signum, self._handle)
+        return self
+
+    def restore(self) -> None:
+        for signum, handler in self._previous.items():
+            signal.signal(signum, handler)
+        self._previous.clear()
 
 
 def _parser() -> OneLineArgumentParser:
@@ -454,12 +491,7 @@ def _run(args, command: str, out: Path, spec: SweepSpec, resolved: dict, tasks: 
         with prepare_output(out, force=args.force, program="vls-sweep") as folder:
             _write_json_atomic(folder / SWEEP_FILE, sweep_json("running", 0.0, None))
             (folder / JOURNAL_FILE).touch()
-    previous_term = signal.getsignal(signal.SIGTERM)
-
-    def on_term(signum, frame):
-        raise _Interrupted(signum)
-
-    signal.signal(signal.SIGTERM, on_term)
+    latch = _SignalLatch().install()
     engine_info = None
     status = "running"
     exit_code = 0
@@ -494,6 +526,7 @@ def _run(args, command: str, out: Path, spec: SweepSpec, resolved: dict, tasks: 
                 journal.flush()
                 os.fsync(journal.fileno())
                 progress.update(failed=bool(row.get("error")))
+                latch.raise_if_signalled()
                 now = time.perf_counter()
                 if now - last_table >= TABLE_REWRITE_PERIOD_S:
                     _write_table(out, rows, spec, resolved, drm)
@@ -520,8 +553,7 @@ def _run(args, command: str, out: Path, spec: SweepSpec, resolved: dict, tasks: 
             write_figures(out, spec, resolved, rows, drm=drm)
     finally:
         engine.close()
-        signal.signal(signal.SIGTERM, previous_term)
-        signal.signal(signal.SIGINT, signal.default_int_handler)
+        latch.restore()
     failed = sum(1 for r in rows.values() if r.get("error"))
     if not args.quiet and progress.tty:
         progress.update(failed=False, final=True)

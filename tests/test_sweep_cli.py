@@ -332,3 +332,40 @@ def test_step_length_alternation_measures_a_limp_after_the_transient():
     # A short walk keeps all its steps; one step has no alternation.
     assert step_length_alternation([0.3, 0.5, 0.3]) == pytest.approx(0.2)
     assert step_length_alternation([0.4]) is None
+
+
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")  # the lost exception
+def test_an_interrupt_lost_in_a_gc_callback_still_ends_the_sweep():
+    """A Ctrl-C whose exception Python swallows (raised inside a gc callback) is still seen.
+
+    The signal is raised from a garbage-collector callback, where Python prints "Exception
+    ignored" and drops the handler's exception (as it did in CI inside Dask's GCDiagnosis
+    callback); the latch remembers it, and the sweep's check after the next finished run raises.
+    """
+    import gc
+
+    from diagrams.sweep_cli import _Interrupted, _SignalLatch
+
+    latch = _SignalLatch().install()
+    fired = []
+
+    def callback(phase, info):
+        if phase == "start" and not fired:
+            fired.append(True)
+            signal.raise_signal(signal.SIGINT)
+
+    gc.callbacks.append(callback)
+    try:
+        gc.collect()  # the handler's _Interrupted is lost inside the callback ...
+        assert fired and latch.signum == signal.SIGINT
+        with pytest.raises(_Interrupted, match="SIGINT"):
+            latch.raise_if_signalled()  # ... and raised by the check
+    finally:
+        gc.callbacks.remove(callback)
+        latch.restore()
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    latch = _SignalLatch().install()
+    try:
+        latch.raise_if_signalled()  # nothing received: nothing raised
+    finally:
+        latch.restore()
