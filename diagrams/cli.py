@@ -82,23 +82,40 @@ class StopRequests:
     ``stop.signal_name`` says which ("SIGINT", "SIGTERM"). A second signal
     raises KeyboardInterrupt. Outside the main thread (where Python cannot
     install handlers) it does nothing and never requests a stop.
+
+    ``StopRequests(interrupt_at_once=True)`` raises KeyboardInterrupt at the
+    first signal too (for a program blocked in a wait, such as vls-sweep),
+    and still records it: Python loses an exception raised by a signal
+    handler when the signal lands while a garbage-collector callback or a
+    ``__del__`` runs (it prints "Exception ignored in ..." and goes on;
+    Dask's ``GCDiagnosis`` callback is one, seen in CI). Such a program calls
+    ``raise_if_requested()`` at its next safe point, so a lost interrupt
+    ends it there instead of never.
     """
 
     SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
-    def __init__(self):
+    def __init__(self, *, interrupt_at_once: bool = False):
         self.requested = False
         self.signal_name = ""
+        self._interrupt_at_once = interrupt_at_once
         self._previous = {}
 
     def __call__(self) -> bool:
         return self.requested
+
+    def raise_if_requested(self) -> None:
+        """KeyboardInterrupt if a signal has come (one a handler's exception may have lost)."""
+        if self.requested:
+            raise KeyboardInterrupt
 
     def _handle(self, signum, frame):
         if self.requested:
             raise KeyboardInterrupt
         self.requested = True
         self.signal_name = _signal_name(signum)
+        if self._interrupt_at_once:
+            raise KeyboardInterrupt
 
     def __enter__(self) -> "StopRequests":
         if threading.current_thread() is threading.main_thread():

@@ -72,6 +72,7 @@ import sys
 import time
 from pathlib import Path
 
+from diagrams.cli import StopRequests
 from diagrams.diagram_cli import OneLineArgumentParser
 from diagrams.sweep import (
     DRM_COLUMNS, OUTCOME_COLUMNS, SweepError, SweepSpec, overrides_json, parse_value,
@@ -84,51 +85,6 @@ RUNS_FILE = "runs.parquet"
 JOURNAL_FILE = "runs.jsonl"
 # runs.parquet is rewritten at most this often while runs finish (and at the end).
 TABLE_REWRITE_PERIOD_S = 5.0
-
-
-class _Interrupted(Exception):
-    """SIGINT or SIGTERM while the sweep runs (exit status 130, as every vls-* program)."""
-
-    def __init__(self, signum):
-        super().__init__(signal.Signals(signum).name)
-        self.signum = signum
-
-
-class _SignalLatch:
-    """SIGINT and SIGTERM while the sweep runs: raise `_Interrupted` at once, and remember it.
-
-    Python loses an exception raised by a signal handler when the signal
-    lands while a garbage-collector callback or a ``__del__`` runs (it prints
-    "Exception ignored in ..." and goes on; Dask's ``GCDiagnosis`` callback
-    is one, seen in CI: the Ctrl-C was swallowed and the sweep ran to its
-    end). So the handler also records the signal, and the sweep calls
-    ``raise_if_signalled()`` after each finished run: a lost interrupt ends
-    the sweep at the next finished run instead of never.
-    """
-
-    SIGNALS = (signal.SIGINT, signal.SIGTERM)
-
-    def __init__(self):
-        self.signum = None
-        self._previous = {}
-
-    def _handle(self, signum, frame):
-        self.signum = signum
-        raise _Interrupted(signum)
-
-    def raise_if_signalled(self) -> None:
-        if self.signum is not None:
-            raise _Interrupted(self.signum)
-
-    def install(self) -> "_SignalLatch":
-        for signum in self.SIGNALS:
-            self._previous[signum] = signal.signal(signum, self._handle)
-        return self
-
-    def restore(self) -> None:
-        for signum, handler in self._previous.items():
-            signal.signal(signum, handler)
-        self._previous.clear()
 
 
 def _parser() -> OneLineArgumentParser:
@@ -491,69 +447,66 @@ def _run(args, command: str, out: Path, spec: SweepSpec, resolved: dict, tasks: 
         with prepare_output(out, force=args.force, program="vls-sweep") as folder:
             _write_json_atomic(folder / SWEEP_FILE, sweep_json("running", 0.0, None))
             (folder / JOURNAL_FILE).touch()
-    latch = _SignalLatch().install()
-    engine_info = None
-    status = "running"
-    exit_code = 0
-    last_table = -math.inf
-    progress = _Progress(len(tasks), len(rows), sum(1 for r in rows.values() if r.get("error")),
-                         args.quiet)
-    engine = Engine(workers=args.workers, scheduler=args.scheduler)
-    journal = open(out / JOURNAL_FILE, "a")
-    try:
+    with StopRequests(interrupt_at_once=True) as stop:
+        engine_info = None
+        status = "running"
+        exit_code = 0
+        last_table = -math.inf
+        progress = _Progress(len(tasks), len(rows), sum(1 for r in rows.values() if r.get("error")),
+                             args.quiet)
+        engine = Engine(workers=args.workers, scheduler=args.scheduler)
+        journal = open(out / JOURNAL_FILE, "a")
         try:
-            if pending:
-                engine.start()
-                engine_info = engine.describe()
-            if not args.quiet:
-                where = (f"{engine_info['workers']} workers ({engine_info['kind']} "
-                         f"{engine_info['scheduler']})" if engine_info else "nothing to run")
-                print(f"vls-sweep: {len(tasks)} runs of {spec.duration_s:g} s "
-                      f"({len(rows)} already in {out}), {where}", file=sys.stderr, flush=True)
-            _write_json_atomic(out / SWEEP_FILE, sweep_json("running", 0.0, engine_info))
-            by_id = {t["run_id"]: t for t in pending}
-            payloads = [{"run_id": t["run_id"], "scenario_yaml": t["scenario_yaml"],
-                         "duration_s": t["duration_s"]} for t in pending]
-            for result in (engine.map_unordered(run_task, payloads, key_prefix="vls-run")
-                           if pending else ()):
-                task = by_id[result.payload["run_id"]]
-                outcome = result.value if not result.error else error_row(result.error, drm=drm)
-                if not result.error:
-                    outcome = {k: v for k, v in outcome.items() if k != "run_id"}
-                row = _row_for(task, spec, outcome)
-                rows[task["run_id"]] = row
-                journal.write(json.dumps(row) + "\n")
-                journal.flush()
-                os.fsync(journal.fileno())
-                progress.update(failed=bool(row.get("error")))
-                latch.raise_if_signalled()
-                now = time.perf_counter()
-                if now - last_table >= TABLE_REWRITE_PERIOD_S:
-                    _write_table(out, rows, spec, resolved, drm)
-                    _write_json_atomic(out / SWEEP_FILE,
-                                       sweep_json("running", now - wall0, engine_info))
-                    last_table = now
-            status = "complete"
-        except EngineError as e:
-            print(f"error: {e}", file=sys.stderr)
-            status, exit_code = "engine failed", 2
-        except KeyboardInterrupt:
-            status, exit_code = "interrupted", 130
-        except _Interrupted:
-            status, exit_code = "interrupted", 130
-        # Keep what finished: the table, sweep.json; a second Ctrl-C waits for this.
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-        journal.close()
-        _write_table(out, rows, spec, resolved, drm)
-        _write_json_atomic(out / SWEEP_FILE, sweep_json(status, time.perf_counter() - wall0, engine_info))
-        engine.close(abort=status == "interrupted")
-        if status == "complete":
-            from diagrams.sweep_figures import write_figures
+            try:
+                if pending:
+                    engine.start()
+                    engine_info = engine.describe()
+                if not args.quiet:
+                    where = (f"{engine_info['workers']} workers ({engine_info['kind']} "
+                             f"{engine_info['scheduler']})" if engine_info else "nothing to run")
+                    print(f"vls-sweep: {len(tasks)} runs of {spec.duration_s:g} s "
+                          f"({len(rows)} already in {out}), {where}", file=sys.stderr, flush=True)
+                _write_json_atomic(out / SWEEP_FILE, sweep_json("running", 0.0, engine_info))
+                by_id = {t["run_id"]: t for t in pending}
+                payloads = [{"run_id": t["run_id"], "scenario_yaml": t["scenario_yaml"],
+                             "duration_s": t["duration_s"]} for t in pending]
+                for result in (engine.map_unordered(run_task, payloads, key_prefix="vls-run")
+                               if pending else ()):
+                    task = by_id[result.payload["run_id"]]
+                    outcome = result.value if not result.error else error_row(result.error, drm=drm)
+                    if not result.error:
+                        outcome = {k: v for k, v in outcome.items() if k != "run_id"}
+                    row = _row_for(task, spec, outcome)
+                    rows[task["run_id"]] = row
+                    journal.write(json.dumps(row) + "\n")
+                    journal.flush()
+                    os.fsync(journal.fileno())
+                    progress.update(failed=bool(row.get("error")))
+                    stop.raise_if_requested()
+                    now = time.perf_counter()
+                    if now - last_table >= TABLE_REWRITE_PERIOD_S:
+                        _write_table(out, rows, spec, resolved, drm)
+                        _write_json_atomic(out / SWEEP_FILE,
+                                           sweep_json("running", now - wall0, engine_info))
+                        last_table = now
+                status = "complete"
+            except EngineError as e:
+                print(f"error: {e}", file=sys.stderr)
+                status, exit_code = "engine failed", 2
+            except KeyboardInterrupt:  # SIGINT or SIGTERM (StopRequests)
+                status, exit_code = "interrupted", 130
+            # Keep what finished: the table, sweep.json; a second Ctrl-C waits for this.
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+            journal.close()
+            _write_table(out, rows, spec, resolved, drm)
+            _write_json_atomic(out / SWEEP_FILE, sweep_json(status, time.perf_counter() - wall0, engine_info))
+            engine.close(abort=status == "interrupted")
+            if status == "complete":
+                from diagrams.sweep_figures import write_figures
 
-            write_figures(out, spec, resolved, rows, drm=drm)
-    finally:
-        engine.close()
-        latch.restore()
+                write_figures(out, spec, resolved, rows, drm=drm)
+        finally:
+            engine.close()
     failed = sum(1 for r in rows.values() if r.get("error"))
     if not args.quiet and progress.tty:
         progress.update(failed=False, final=True)

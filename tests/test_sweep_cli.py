@@ -340,13 +340,13 @@ def test_an_interrupt_lost_in_a_gc_callback_still_ends_the_sweep():
 
     The signal is raised from a garbage-collector callback, where Python prints "Exception
     ignored" and drops the handler's exception (as it did in CI inside Dask's GCDiagnosis
-    callback); the latch remembers it, and the sweep's check after the next finished run raises.
+    callback); vls-sweep's StopRequests(interrupt_at_once=True) remembers it, and the sweep's
+    check after the next finished run raises.
     """
     import gc
 
-    from diagrams.sweep_cli import _Interrupted, _SignalLatch
+    from diagrams.cli import StopRequests
 
-    latch = _SignalLatch().install()
     fired = []
 
     def callback(phase, info):
@@ -354,18 +354,18 @@ def test_an_interrupt_lost_in_a_gc_callback_still_ends_the_sweep():
             fired.append(True)
             signal.raise_signal(signal.SIGINT)
 
-    gc.callbacks.append(callback)
-    try:
-        gc.collect()  # the handler's _Interrupted is lost inside the callback ...
-        assert fired and latch.signum == signal.SIGINT
-        with pytest.raises(_Interrupted, match="SIGINT"):
-            latch.raise_if_signalled()  # ... and raised by the check
-    finally:
-        gc.callbacks.remove(callback)
-        latch.restore()
+    with StopRequests(interrupt_at_once=True) as stop:
+        gc.callbacks.append(callback)
+        try:
+            gc.collect()  # the handler's KeyboardInterrupt is lost inside the callback ...
+        finally:
+            gc.callbacks.remove(callback)
+        assert fired and stop() and stop.signal_name == "SIGINT"
+        with pytest.raises(KeyboardInterrupt):
+            stop.raise_if_requested()  # ... and raised by the check
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
-    latch = _SignalLatch().install()
-    try:
-        latch.raise_if_signalled()  # nothing received: nothing raised
-    finally:
-        latch.restore()
+    with StopRequests(interrupt_at_once=True) as stop:
+        stop.raise_if_requested()  # nothing received: nothing raised
+        with pytest.raises(KeyboardInterrupt):
+            signal.raise_signal(signal.SIGTERM)  # the first signal raises at once
+        assert stop.signal_name == "SIGTERM"
