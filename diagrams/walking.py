@@ -400,8 +400,12 @@ def build_walking_diagram(scenario: Scenario, *, meshcat=None):
         estimator = builder.AddNamedSystem("pose_estimator", HeadPoseEstimator(
             plant, humanoid, X_BH=RigidTransform(ctrl.camera_offset_m),
             sample_period_s=sensor_config.sample_period_s, latency_s=sensor_config.latency_s,
+            # An eighth of a plant step after the gait-state update: both are discrete updates,
+            # which read the state from before any update of their instant, so the estimator
+            # reads the support side this update wrote; no plant step in between (the same
+            # kinematics), nor the quarter-step events of the pushes and diagrams/stability.
             exchange_check_period_s=gait_state.params.period,
-            exchange_check_offset_s=gait_state.update_offset))
+            exchange_check_offset_s=gait_state.update_offset + 0.125 * plant.time_step()))
         builder.Connect(X_HR_port, estimator.GetInputPort("X_HR_measured"))
         builder.Connect(plant.get_state_output_port(), estimator.GetInputPort("state"))
         builder.Connect(gait_state.GetOutputPort("gait_vector"),

@@ -86,7 +86,7 @@ landing foot), checked in this order of priority:
 
 Leg exchange (t1) and the state VII
 -----------------------------------
-The support leg is a memory (abstract state), starting at
+The support leg is a memory (discrete state, ``MEMORY_NAMES``), starting at
 ``initial_support_side``. At each update, *before* labelling, with s the
 current support foot and w the other one:
 
@@ -142,12 +142,24 @@ Time t1 starts at 0.0 (the simulation start), exchange_count at 0.
 
 Update timing
 -------------
-The classification is an unrestricted periodic update every ``period``
+The classification is a periodic discrete update every ``period``
 (default 3 ms, the paper's sampling time) at ``t = k * period + time_step / 2``
 (k >= 1, time_step = the plant's): half a plant step away from the plant's
 own periodic step, so that it never races it, and after the plant's first
 step. The outputs hold the last classification (zero-order hold); they do not
 depend on the inputs directly (no algebraic loop through a controller).
+
+The whole state is numbers (three discrete groups: the gait vector, the
+memory, the rest of the last report; ``MEMORY_NAMES``, ``REPORT_NAMES``) and
+the update a *discrete* one: Drake lets only an unrestricted update change
+abstract state, and an unrestricted update makes the Simulator copy the whole
+diagram's state, invalidate every cache in it and ask every system for its
+witness functions at each sample. The ``gait_report`` output rebuilds the
+same ``GaitReport`` from the numbers (bit for bit, tests/test_gait_state.py).
+A system that reads the gait state in a discrete update at the same instant
+sees the state from before this update (Drake computes an instant's discrete
+updates from one state): the pose estimator's exchange check runs an eighth
+of a plant step later (diagrams/walking.py).
 
 Thresholds (``GaitStateParams``, defaults): ``slip_speed_epsilon`` 0.01 m/s
 (SAP's regularised friction leaves sticking contacts with slip speeds of the
@@ -170,6 +182,7 @@ from typing import Mapping, NamedTuple
 import numpy as np
 from pydrake.common.value import AbstractValue, Value
 from pydrake.multibody.plant import ContactResults
+from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.framework import ValueProducer
 
 from systems.leaf_system import ProjectLeafSystem
@@ -261,7 +274,7 @@ def _frozen(cls, **fields):
 
     The same instance (fields, equality, hash, repr, immutability) as cls's generated __init__
     makes, at a fraction of its cost (it sets each field through object.__setattr__); for the
-    objects made at each update (FootEvidence, GaitReport, GaitMemory, _Stored).
+    objects made at each update (FootEvidence, GaitReport, GaitMemory).
     """
     instance = object.__new__(cls)
     instance.__dict__.update(fields)
@@ -611,30 +624,107 @@ def initial_report(params: GaitStateParams) -> GaitReport:
     )
 
 
-@dataclass(frozen=True, eq=False)
-class _Stored:
-    """The system's abstract state: memory and the last report.
+# The system's state as numbers (GaitStateSystem): three discrete groups, each
+# a float64 vector with named entries; bools are 0.0 / 1.0, counts and codes
+# whole floats (exact), times and forces the float64s the update computed.
+#
+# "gait_vector" (GAIT_VECTOR_NAMES): the last report's state code, support
+#   side, t1, exchange count and toe pivot (the gait_vector output port).
+# "memory" (MEMORY_NAMES): the GaitMemory the next update starts from.
+# "report" (REPORT_NAMES): the rest of the last report: its time, whether it
+#   exchanged, what the fall rule measured (the humanoid's non-foot bodies
+#   touching the ground as a bit mask, the head height; NaN before the first
+#   update) and each foot's evidence. Its variables and landing constraints
+#   are functions of the evidence (implied_variables_and_constraints, as
+#   classify computes them), its fall reason of the measured fall evidence
+#   (GaitStateSystem.fallen_reason): both are rebuilt, not stored.
+MEMORY_NAMES = ("support_is_left", "t1", "exchange_count", "trailing", "swing_hold_updates")
 
-    Immutable by use: each update stores a new _Stored (set_value), nothing
-    mutates one (nor its report's evidence dict) after it is made. Drake
-    clones abstract state values (copy.deepcopy for Python objects) at every
-    unrestricted update; an immutable value needs no copy, so a copy is the
-    value itself. (The report's gait vector is a discrete state group of the
-    system, written by the same update.)
+FOOT_EVIDENCE_NAMES = ("heel_contact", "toe_contact", "normal_force", "tangential_force",
+                       "slip_speed", "heel_normal_force", "toe_normal_force")
+
+REPORT_NAMES = (("time", "exchanged", "body_contact_mask", "head_height")
+                + tuple(f"{side}.{name}" for side in SIDES for name in FOOT_EVIDENCE_NAMES))
+
+# Where each foot's evidence starts in the "report" group.
+_EVIDENCE_START = {side: 4 + i * len(FOOT_EVIDENCE_NAMES) for i, side in enumerate(SIDES)}
+
+
+def memory_vector(memory: GaitMemory) -> np.ndarray:
+    """The "memory" group (MEMORY_NAMES) of a GaitMemory."""
+    return np.array([
+        1.0 if memory.support_side == "left" else 0.0,
+        memory.t1,
+        float(memory.exchange_count),
+        1.0 if memory.trailing else 0.0,
+        float(memory.swing_hold_updates),
+    ])
+
+
+def memory_from_vector(values) -> GaitMemory:
+    """The GaitMemory of a "memory" group (MEMORY_NAMES), the inverse of memory_vector."""
+    support_is_left, t1, exchange_count, trailing, swing_hold_updates = values.tolist()
+    return _frozen(
+        GaitMemory, support_side="left" if support_is_left > 0.5 else "right", t1=t1,
+        exchange_count=int(exchange_count), trailing=trailing > 0.5,
+        swing_hold_updates=int(swing_hold_updates))
+
+
+def _evidence_values(evidence: FootEvidence) -> list:
+    return [1.0 if evidence.heel_contact else 0.0, 1.0 if evidence.toe_contact else 0.0,
+            evidence.normal_force, evidence.tangential_force, evidence.slip_speed,
+            evidence.heel_normal_force, evidence.toe_normal_force]
+
+
+def _evidence_from_values(values: list) -> FootEvidence:
+    heel, toe, normal, tangential, slip, heel_normal, toe_normal = values
+    return _frozen(
+        FootEvidence, heel_contact=heel > 0.5, toe_contact=toe > 0.5, normal_force=normal,
+        tangential_force=tangential, slip_speed=slip, heel_normal_force=heel_normal,
+        toe_normal_force=toe_normal)
+
+
+def report_vector(report: GaitReport, body_contact_mask: int, head_height: float) -> np.ndarray:
+    """The "report" group (REPORT_NAMES) of a report and the fall evidence it was made from."""
+    values = [report.time, 1.0 if report.exchanged else 0.0, float(body_contact_mask), head_height]
+    for side in SIDES:
+        values += _evidence_values(report.evidence.get(side, NO_CONTACT))
+    return np.array(values)
+
+
+def report_from_vectors(gait: np.ndarray, report: np.ndarray, fallen_reason: str,
+                        slip_speed_epsilon: float) -> GaitReport:
+    """The GaitReport of a "gait_vector" and a "report" group (the inverse of the two vectors).
+
+    fallen_reason: the fall reason of the group's fall evidence (GaitStateSystem.fallen_reason);
+    the variables and landing constraints are implied by the evidence as classify implies them.
     """
-
-    memory: GaitMemory
-    report: GaitReport
-
-    @staticmethod
-    def make(memory: GaitMemory, report: GaitReport) -> "_Stored":
-        return _frozen(_Stored, memory=memory, report=report)
-
-    def __copy__(self):
-        return self
-
-    def __deepcopy__(self, memo):
-        return self
+    state_code, support_is_left, t1, exchange_count, toe_pivot = gait.tolist()
+    values = report.tolist()
+    feet = {side: _evidence_from_values(values[start:start + len(FOOT_EVIDENCE_NAMES)])
+            for side, start in _EVIDENCE_START.items()}
+    support_side = "left" if support_is_left > 0.5 else "right"
+    swing_side = _OTHER_SIDE[support_side]
+    state = STATE_BY_CODE[int(state_code)]
+    on_table = state in TABLE_2_BY_STATE
+    variables, constraints = implied_variables_and_constraints(
+        feet[support_side], feet[swing_side], slip_speed_epsilon)
+    return _frozen(
+        GaitReport,
+        state=state,
+        on_table=on_table,
+        support_side=support_side,
+        swing_side=swing_side,
+        t1=t1,
+        exchange_count=int(exchange_count),
+        toe_pivot=toe_pivot > 0.5,
+        variables=variables if on_table else (),
+        landing_constraints=constraints,
+        evidence=feet,
+        time=values[0],
+        exchanged=values[1] > 0.5,
+        fallen_reason=fallen_reason,
+    )
 
 
 class _GeometryRole(NamedTuple):
@@ -689,14 +779,18 @@ class GaitStateSystem(ProjectLeafSystem):
         evidence in N and m/s).
       gait_vector: [state_code (STATE_CODES), support_is_left (0/1), t1 [s],
         exchange_count, toe_pivot (0/1)].
-    State: one abstract state (memory + last report; an immutable value
-    replaced at each update, never copied) and one discrete state group (the
-    last report's gait vector, the gait_vector output), updated by a periodic
-    unrestricted update every ``params.period`` seconds at
-    ``t = k * period + time_step / 2`` (k >= 1; time_step = the plant's), and by
-    forced unrestricted updates. With a period that is a multiple of the
-    plant's time step, each update reads the contact results of the plant
-    step that ended half a time step earlier.
+    State: three numeric discrete groups, no abstract state: ``gait_vector``
+    (GAIT_VECTOR_NAMES; the last report's gait vector, the gait_vector
+    output), ``memory`` (MEMORY_NAMES; the GaitMemory the next update starts
+    from) and ``report`` (REPORT_NAMES; the last report's time, exchanged
+    flag, fall evidence and per-foot evidence), from which the gait_report
+    output rebuilds the GaitReport (its cache entry depends on the gait_vector
+    and report groups only). Updated by a periodic discrete update every
+    ``params.period`` seconds at ``t = k * period + time_step / 2`` (k >= 1;
+    time_step = the plant's), and by forced discrete updates. With a period
+    that is a multiple of the plant's time step, each update reads the
+    contact results of the plant step that ended half a time step earlier.
+    ``report_from_context`` and ``memory_from_context`` read the state.
     """
 
 
@@ -722,9 +816,21 @@ class GaitStateSystem(ProjectLeafSystem):
         # Heel / toe of each foot sphere, by GeometryId.get_value().
         self._part_by_id_value = {
             geometry_id.get_value(): part for geometry_id, (_, part) in self._geometry_part.items()}
-        # _GeometryRole of each geometry met in a contact, by GeometryId.get_value(); filled at the
-        # geometry's first contact from that contact's body index (a geometry's body never changes).
-        self._role_by_id_value = {}
+        # _GeometryRole of each of the plant's collision geometries, by GeometryId.get_value()
+        # (a contact of another geometry gets its role from the contact's body index).
+        self._role_by_id_value = {
+            geometry_id.get_value(): self._geometry_role(geometry_id.get_value(), body.index())
+            for body in (plant.get_body(BodyIndex(index)) for index in range(plant.num_bodies()))
+            for geometry_id in plant.GetCollisionGeometriesForBody(body)}
+        # The humanoid's bodies other than the feet, in index order: bit i of the report's
+        # body_contact_mask is the i-th of them (a float64 holds 53 bits exactly).
+        self._contact_bodies = tuple(
+            plant.get_body(BodyIndex(index)) for index in sorted(self._humanoid_bodies)
+            if index not in self._foot_body_side)
+        if len(self._contact_bodies) > 53:
+            raise ValueError(f"GaitStateSystem keeps at most 53 non-foot humanoid bodies in its "
+                             f"state, the humanoid has {len(self._contact_bodies)}")
+        self._body_bit = {int(body.index()): 1 << bit for bit, body in enumerate(self._contact_bodies)}
         self._head_body = plant.GetBodyByName("head", instance)
         self._p_FootHeel = np.asarray(humanoid.p_FootHeel, dtype=float)
         self._p_FootToe = np.asarray(humanoid.p_FootToe, dtype=float)
@@ -745,29 +851,30 @@ class GaitStateSystem(ProjectLeafSystem):
             value_producer=ValueProducer(allocate=plant_context_model.Clone, calc=set_plant_context),
             prerequisites_of_calc={self.input_port_ticket(self._state_input.get_index())})
 
-        initial = _Stored.make(
-            memory=GaitMemory(support_side=self._params.initial_support_side),
-            report=initial_report(self._params))
-        self._stored_index = self.DeclareAbstractState(AbstractValue.Make(initial))
-        # gait_vector(report) of the stored report, kept in a discrete state
-        # group written by the same updates, so that the gait_vector output is
-        # a state output port (served by Drake, no Python call per evaluation).
-        self._vector_index = self.DeclareDiscreteState(gait_vector(initial.report))
-        ticket = self.abstract_state_ticket(self._stored_index)
+        # The state: three numeric discrete groups (see MEMORY_NAMES above), all written by each
+        # update. The gait_vector group is the gait_vector output (a state output port, served by
+        # Drake without a Python call); the gait_report output rebuilds the GaitReport from the
+        # gait_vector and report groups, once per update (the output's cache entry).
+        initial = initial_report(self._params)
+        self._vector_index = self.DeclareDiscreteState(gait_vector(initial))
+        self._memory_index = self.DeclareDiscreteState(
+            memory_vector(GaitMemory(support_side=self._params.initial_support_side)))
+        self._report_index = self.DeclareDiscreteState(report_vector(initial, 0, math.nan))
         self._gait_report_output = self.DeclareAbstractOutputPort(
             name="gait_report",
             alloc=lambda: AbstractValue.Make(initial_report(self._params)),
             calc=self._calc_gait_report,
-            prerequisites_of_calc={ticket})
+            prerequisites_of_calc={self.discrete_state_ticket(self._vector_index),
+                                   self.discrete_state_ticket(self._report_index)})
         self._gait_vector_output = self.DeclareStateOutputPort("gait_vector", self._vector_index)
         # Half a plant step after the plant's own periodic step, so that the update never shares its
         # time with a plant step (equal-time events would make it see either the old or the new
         # contact results, depending on rounding), and after the first step (the sampled contact
         # results are empty before it).
         self._update_offset = self._params.period + 0.5 * plant.time_step()
-        self.DeclarePeriodicUnrestrictedUpdateEvent(
+        self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self._params.period, offset_sec=self._update_offset, update=self._update)
-        self.DeclareForcedUnrestrictedUpdateEvent(self._update)
+        self.DeclareForcedDiscreteUpdateEvent(self._update)
 
     @property
     def params(self) -> GaitStateParams:
@@ -792,6 +899,27 @@ class GaitStateSystem(ProjectLeafSystem):
 
     def evidence_from_contact(self, contact_results, plant_context) -> tuple[dict[str, FootEvidence], str]:
         """Per-foot evidence and a fall reason ("" if none) from contact results and a plant context."""
+        evidence, body_contact_mask, head_height = self._measure(contact_results, plant_context)
+        return evidence, self.fallen_reason(body_contact_mask, head_height)
+
+    def fallen_reason(self, body_contact_mask: int, head_height: float) -> str:
+        """Why the robot has fallen ("" if it has not), from what the fall rule measured.
+
+        body_contact_mask: bit i set if the i-th of the humanoid's non-foot bodies (in body
+        index order) touches the ground with at least min_normal_force; head_height: the
+        neck's height [m] (NaN: not measured, no fall).
+        """
+        reasons = []
+        if self._params.fallen_on_body_contact and body_contact_mask:
+            names = [body.name() for bit, body in enumerate(self._contact_bodies)
+                     if body_contact_mask >> bit & 1]
+            reasons.append("body contact: " + ", ".join(sorted(set(names))))
+        if head_height < self._params.fallen_head_height:
+            reasons.append(f"head at {head_height:.3f} m < {self._params.fallen_head_height} m")
+        return "; ".join(reasons)
+
+    def _measure(self, contact_results, plant_context) -> tuple[dict[str, FootEvidence], int, float]:
+        """Per-foot evidence, the body-contact mask and the head height (see fallen_reason)."""
         if contact_results.num_hydroelastic_contacts() > 0:
             for i in range(contact_results.num_hydroelastic_contacts()):
                 info = contact_results.hydroelastic_contact_info(i)
@@ -805,7 +933,7 @@ class GaitStateSystem(ProjectLeafSystem):
         # An accumulator per foot that has contacts (made at its first one); a
         # foot without any is NO_CONTACT, the evidence of an empty accumulator.
         feet = {}
-        body_contacts = []
+        body_contact_mask = 0
         min_force = self._params.min_normal_force
         roles = self._role_by_id_value
         contact_info = contact_results.point_pair_contact_info
@@ -837,8 +965,8 @@ class GaitStateSystem(ProjectLeafSystem):
             side = role.side
             if side is None:
                 if normal_force >= min_force:
-                    body_contacts.append(self._plant.get_body(info.bodyA_index() if A_is_humanoid
-                                                              else info.bodyB_index()).name())
+                    body_contact_mask |= self._body_bit[int(info.bodyA_index() if A_is_humanoid
+                                                            else info.bodyB_index())]
                 continue
             part = role.part
             if part is None:
@@ -861,26 +989,18 @@ class GaitStateSystem(ProjectLeafSystem):
         left, right = feet.get("left"), feet.get("right")
         evidence = {"left": left.evidence(min_force) if left is not None else NO_CONTACT,
                     "right": right.evidence(min_force) if right is not None else NO_CONTACT}
-        reasons = []
-        if self._params.fallen_on_body_contact and body_contacts:
-            reasons.append("body contact: " + ", ".join(sorted(set(body_contacts))))
         head_height = float(self._plant.EvalBodyPoseInWorld(
             plant_context, self._head_body).translation()[2])
-        if head_height < self._params.fallen_head_height:
-            reasons.append(f"head at {head_height:.3f} m < {self._params.fallen_head_height} m")
-        return evidence, "; ".join(reasons)
+        return evidence, body_contact_mask, head_height
 
     def _geometry_role(self, id_value: int, body_index) -> _GeometryRole:
-        """The role of geometry id_value (of body body_index), remembered in _role_by_id_value."""
+        """The role of geometry id_value (of body body_index)."""
         index = int(body_index)
         if index in self._humanoid_bodies:
             side = self._foot_body_side.get(index)
-            role = _GeometryRole(
+            return _GeometryRole(
                 True, side, self._part_by_id_value.get(id_value) if side is not None else None)
-        else:
-            role = _GeometryRole(False, None, None)
-        self._role_by_id_value[id_value] = role
-        return role
+        return _GeometryRole(False, None, None)
 
     def _nearest_part(self, plant_context, side: str, p_WC: np.ndarray) -> str:
         X_WF = self._plant.EvalBodyPoseInWorld(plant_context, self._foot_bodies[side])
@@ -889,15 +1009,29 @@ class GaitStateSystem(ProjectLeafSystem):
         toe_distance = np.linalg.norm(p_FC - self._p_FootToe)
         return "heel" if heel_distance <= toe_distance else "toe"
 
-    def _update(self, context, state):
-        stored = context.get_abstract_state(self._stored_index).get_value()
+    def _update(self, context, discrete_state):
+        memory = memory_from_vector(context.get_discrete_state(self._memory_index).value())
         contact_results = self._contact_results_input.Eval(context)
-        evidence, fallen_reason = self.evidence_from_contact(
+        evidence, body_contact_mask, head_height = self._measure(
             contact_results, self._plant_context_cache.Eval(context))
         report, memory = classify(
-            evidence, stored.memory, self._params, time=context.get_time(), fallen_reason=fallen_reason)
-        state.get_mutable_abstract_state(self._stored_index).set_value(_Stored.make(memory, report))
-        state.get_mutable_discrete_state().set_value(self._vector_index, gait_vector(report))
+            evidence, memory, self._params, time=context.get_time(),
+            fallen_reason=self.fallen_reason(body_contact_mask, head_height))
+        discrete_state.set_value(self._vector_index, gait_vector(report))
+        discrete_state.set_value(self._memory_index, memory_vector(memory))
+        discrete_state.set_value(self._report_index,
+                                 report_vector(report, body_contact_mask, head_height))
+
+    def report_from_context(self, context) -> GaitReport:
+        """The GaitReport held in this system's context (the gait_report output, rebuilt)."""
+        report = context.get_discrete_state(self._report_index).value()
+        return report_from_vectors(
+            context.get_discrete_state(self._vector_index).value(), report,
+            self.fallen_reason(int(report[2]), float(report[3])), self._params.slip_speed_epsilon)
+
+    def memory_from_context(self, context) -> GaitMemory:
+        """The GaitMemory held in this system's context (what the next update starts from)."""
+        return memory_from_vector(context.get_discrete_state(self._memory_index).value())
 
     def _calc_gait_report(self, context, output):
-        output.set_value(context.get_abstract_state(self._stored_index).get_value().report)
+        output.set_value(self.report_from_context(context))

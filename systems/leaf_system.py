@@ -8,8 +8,9 @@ caught) at every step, for every Python system. ``ProjectLeafSystem``
 overrides it the public way pydrake documents (``DoGetWitnessFunctions(self,
 context)`` returns a list of ``WitnessFunction``): an empty list, which is
 exactly Drake's default (no witness functions). The Simulator asks again
-after every unrestricted update (the gait-state system makes
-one each control cycle). ``tests/test_leaf_system.py`` checks, on the
+after every unrestricted update (no system of the walk makes one since the
+gait-state system's update became a discrete one; an unrestricted update of any
+system still makes it ask them all). ``tests/test_leaf_system.py`` checks, on the
 installed Drake, that the override is what the Simulator asks and that a
 subclass's witness function is honoured.
 

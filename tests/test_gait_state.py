@@ -12,8 +12,9 @@ from pydrake.systems.framework import DiagramBuilder
 from models.humanoid import add_ground, add_humanoid, standing_positions
 from systems.gait_state import (
     GAIT_VECTOR_NAMES, NO_CONTACT, OFF_TABLE, ON_TABLE, STATE_BY_CODE, STATE_CODES, TABLE_2,
-    TABLE_2_BY_STATE, FootEvidence, GaitMemory, GaitStateParams, GaitStateSystem, classify,
-    gait_vector, implied_variables_and_constraints, landing_constraints)
+    MEMORY_NAMES, REPORT_NAMES, TABLE_2_BY_STATE, FootEvidence, GaitMemory, GaitReport,
+    GaitStateParams, GaitStateSystem, classify, gait_vector, implied_variables_and_constraints,
+    landing_constraints, memory_from_vector, memory_vector, report_from_vectors, report_vector)
 
 PARAMS = GaitStateParams()
 EPS = PARAMS.slip_speed_epsilon
@@ -313,6 +314,65 @@ def _fixed_context(plant, system, q, contact_results):
     return context
 
 
+def _forced_update(system, context):
+    """Runs the system's forced (discrete) update on context, as the Simulator applies one."""
+    discrete_state = system.AllocateDiscreteVariables()
+    system.CalcForcedDiscreteVariableUpdate(context, discrete_state)
+    context.SetDiscreteState(discrete_state)
+
+
+def test_state_is_numeric_discrete_updated_by_a_periodic_discrete_update(lone_system):
+    plant, _, system, _ = lone_system
+    # No abstract state, hence no unrestricted update: the Simulator does not copy the whole
+    # diagram's state, invalidate its caches and ask for witness functions at each update.
+    assert system.num_abstract_states() == 0
+    context = system.CreateDefaultContext()
+    assert [context.get_discrete_state(i).size() for i in range(context.num_discrete_state_groups())] \
+        == [len(GAIT_VECTOR_NAMES), len(MEMORY_NAMES), len(REPORT_NAMES)]
+    attribute = system.GetUniquePeriodicDiscreteUpdateAttribute()
+    assert attribute.period_sec() == system.params.period
+    assert attribute.offset_sec() == system.update_offset == system.params.period + 0.5 * plant.time_step()
+    assert system.memory_from_context(context) == GaitMemory(support_side="left")
+    assert np.isnan(context.get_discrete_state(2).value()[REPORT_NAMES.index("head_height")])
+
+
+def test_state_vectors_round_trip_reports_and_memories_exactly(lone_system):
+    """Every report and memory classify makes comes back from the state's numbers bit for bit."""
+    _, _, system, _ = lone_system
+    odd = FootEvidence(heel_contact=True, toe_contact=False, normal_force=-0.0,
+                       tangential_force=1.0 / 3.0, slip_speed=5e-324, heel_normal_force=-0.0,
+                       toe_normal_force=0.1 + 0.2)
+    kinds = ("none", "heel", "toe", "flat")
+    cases = [(foot(a, slip=slip, normal=math.pi * 100), foot(b, slip=slip, normal=math.e * 100))
+             for a in kinds for b in kinds for slip in (0.0, 0.5)] + [(odd, foot("flat")), (foot("toe"), odd)]
+    memories = [GaitMemory(support_side="right", t1=0.1 + 0.2, exchange_count=7, trailing=True,
+                           swing_hold_updates=3), GaitMemory(support_side="left")]
+    falls = [(0, math.nan), (0, 1.2345678901234567), (0, 0.123456789), (0b101, 1.5), (0b11, -0.25)]
+    checked = 0
+    for (support, landing), memory, (mask, head) in itertools.product(cases, memories, falls):
+        reason = system.fallen_reason(mask, head)
+        report, new_memory = run(support, landing, memory=memory, time=1.0 + 2.0 ** -40,
+                                 fallen_reason=reason)
+        rebuilt = report_from_vectors(gait_vector(report), report_vector(report, mask, head), reason, EPS)
+        assert rebuilt == report and repr(rebuilt) == repr(report)
+        for field in dataclasses.fields(GaitReport):
+            assert type(getattr(rebuilt, field.name)) is type(getattr(report, field.name)), field.name
+        for side in ("left", "right"):
+            for field in dataclasses.fields(FootEvidence):
+                a, b = getattr(rebuilt.evidence[side], field.name), getattr(report.evidence[side], field.name)
+                assert type(a) is type(b) and (a == b and math.copysign(1, a) == math.copysign(1, b)
+                                               if isinstance(a, float) else a is b), field.name
+        assert memory_from_vector(memory_vector(new_memory)) == new_memory
+        assert repr(memory_from_vector(memory_vector(new_memory))) == repr(new_memory)
+        checked += 1
+    assert checked == len(cases) * len(memories) * len(falls)
+    assert system.fallen_reason(0, math.nan) == "" and system.fallen_reason(0, 2.0) == ""
+    assert system.fallen_reason(0, 0.5) == "head at 0.500 m < 1.0 m"
+    first, second = system._contact_bodies[0].name(), system._contact_bodies[1].name()
+    assert system.fallen_reason(0b11, 0.5) == (
+        f"body contact: {', '.join(sorted([first, second]))}; head at 0.500 m < 1.0 m")
+
+
 def test_before_first_update_is_unknown(lone_system):
     plant, _, system, q = lone_system
     context = _fixed_context(plant, system, q, ContactResults())
@@ -325,8 +385,7 @@ def test_forced_update_without_contact_is_airborne(lone_system):
     plant, _, system, q = lone_system
     context = _fixed_context(plant, system, q, ContactResults())
     context.SetTime(0.5)
-    state = context.get_mutable_state()
-    system.CalcForcedUnrestrictedUpdate(context, state)
+    _forced_update(system, context)
     report = system.get_gait_report_output_port().Eval(context)
     assert report.state == "airborne" and report.time == 0.5 and report.fallen_reason == ""
     assert report.evidence["left"] == NO_CONTACT == report.evidence["right"]
@@ -344,7 +403,7 @@ def test_low_head_is_fallen(lone_system):
     base_z = plant.GetJointByName("base_z", humanoid.model_instance)
     base_z.set_translation(context_plant, base_z.get_translation(context_plant) - drop)
     context = _fixed_context(plant, system, plant.GetPositions(context_plant), ContactResults())
-    system.CalcForcedUnrestrictedUpdate(context, context.get_mutable_state())
+    _forced_update(system, context)
     report = system.get_gait_report_output_port().Eval(context)
     assert report.state == "fallen" and "head" in report.fallen_reason
     assert math.isclose(float(report.fallen_reason.split(" ")[2]), neck - drop, abs_tol=1e-3)
