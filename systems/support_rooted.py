@@ -373,25 +373,29 @@ class SupportRootedDynamics:
         if support_side not in SIDES:
             raise ValueError(f"support_side must be one of {SIDES}, got "
                              f"{support_side!r}")
-        return self._velocity_map(plant_context, support_side, bool(toe_pivot),
-                                  inverse=lapack_kernels.inv)[0]
+        return self._velocity_map(plant_context, support_side, bool(toe_pivot))[0]
 
     def coordinate_names(self, support_side: str, toe_pivot: bool) -> tuple[str, ...]:
         """The chain's coordinate names (``SupportRootedChain.coordinate_names``)."""
         return self._layout[support_side, bool(toe_pivot)][0]
 
-    def _velocity_map(self, context, support_side: str, toe_pivot: bool, *,
-                      inverse=np.linalg.inv):
+    def _velocity_map(self, context, support_side: str, toe_pivot: bool):
         """(T, A, A_b^-1): the velocity map, the constraint rows (pitch, x, z)
-        of the support toe's Jacobian and the inverse of their base block
-        (by ``inverse``)."""
+        of the support toe's Jacobian and the inverse of their base block.
+
+        The inverse is np.linalg.inv's LAPACK kernel without numpy's wrapper
+        (systems.lapack_kernels: the same numbers; about 45 % of the chain's
+        cost was that wrapper). The base block (the toe's pitch, x and z rates
+        against the sagittal base's x, z and pitch rates: rows (0, 0, 1),
+        (1, 0, .), (0, 1, .)) has determinant 1: never singular, so the
+        wrapper's LinAlgError is never lost."""
         _, v_index, _, _, T0, base_block = self._layout[support_side, toe_pivot]
         world = self._world
         J_toe = self._plant.CalcJacobianSpatialVelocity(
             context, JacobianWrtVariable.kV, self._feet[support_side],
             self._p_FootToe, world, world)
         A = J_toe[_CONSTRAINT_ROW_SLICE]         # pitch, x, z
-        A_b_inv = inverse(A[:, self._base_index])
+        A_b_inv = lapack_kernels.inv(A[:, self._base_index])
         A_j = A[:, v_index]
         T = T0.copy()
         T[base_block] = -A_b_inv @ A_j
