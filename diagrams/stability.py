@@ -69,8 +69,11 @@ Each perturbed run starts from the walk's own section state (the warm-up walk
 is simulated in every worker: the same scenario gives the same bits; the
 workers' section states are compared), changes z, and simulates with
 initialization events suppressed to the section of the next stride (or a
-fall, or ``max_stride_s``). The runs go through the project's Dask engine
-(diagrams/engine.py, :func:`map_engine`), one task per worker.
+fall, or ``max_stride_s``); its columns are decision-clean as the event
+section's, the decisions including each foot's contact flags
+(:meth:`WalkerStrideMap._decision`). The runs go through the project's Dask
+engine (diagrams/engine.py, :func:`map_engine`), one task per worker
+(:func:`walker_clean_columns`).
 """
 
 from __future__ import annotations
@@ -469,11 +472,24 @@ class WalkerStrideMap:
         start_time = self.root.get_time()
         limit = start_time + self.max_stride_s * max(1, strides)
         k = math.floor((start_time - self.offset) / self.period + 1e-9) + 1
+        # The gait-state updates at which a decision the controller uses changed (_decision).
+        decision = self._decision(self._report())
+        self.stride_decisions = []
+
+        def note(report):
+            nonlocal decision
+            now = self._decision(report)
+            if now != decision:
+                self.stride_decisions.append(
+                    (int(round((report.time - self.offset) / self.period)),) + now)
+                decision = now
+
         while True:
             if self.offset + k * self.period > limit:
                 return False
             self._advance_to_update(k)
             report = self._report()
+            note(report)
             if report.state == "fallen":
                 return False
             if report.exchange_count - start_count >= exchanges:
@@ -484,6 +500,7 @@ class WalkerStrideMap:
         for j in range(1, self.delay_updates + 1):
             self._advance_to_update(k + j)
             report = self._report()
+            note(report)
             if report.state == "fallen" or report.exchange_count - start_count != exchanges:
                 return False  # an exchange inside the delay: not the section of a stride
         return True
@@ -550,7 +567,8 @@ class WalkerStrideMap:
         if not self._advance_strides(1):
             self.last_run = {}
             return np.full(self.dimension, np.nan)
-        self.last_run = {"t_end": self.root.get_time(), "t1_close": self._report().t1}
+        self.last_run = {"t_end": self.root.get_time(), "t1_close": self._report().t1,
+                         "decisions": tuple(self.stride_decisions)}
         return self.section_state()
 
     # ------------------------------------------------------- the event section
@@ -571,8 +589,18 @@ class WalkerStrideMap:
     _Z_WINDOW_M = 0.02
 
     def _decision(self, report) -> tuple:
-        """What the controller takes from the gait-state system's decisions (not its values)."""
-        return (report.exchange_count, report.support_side, bool(report.toe_pivot))
+        """What the controller switches on in the gait-state system's report (not its values).
+
+        The exchanges, the support side and the toe pivot (the law's roles and
+        schedule), and each foot's heel and toe contact flags (the swing-ankle
+        level and the trailing foot's push-off switch on the swing foot's):
+        a perturbed stride that flips one of them one 3 ms update earlier or
+        later jumps (docs/stability.md measured both kinds).
+        """
+        evidence = report.evidence or {}
+        contacts = tuple((bool(evidence[side].heel_contact), bool(evidence[side].toe_contact))
+                         if side in evidence else None for side in ("left", "right"))
+        return (report.exchange_count, report.support_side, bool(report.toe_pivot)) + contacts
 
     def _event_run(self, *, until_start: bool):
         """From the current context: the next upward crossing(s) of g; None if it fails.
@@ -686,106 +714,16 @@ class WalkerStrideMap:
 
 
 @dataclass(frozen=True)
-class StrideTask:
-    """One worker's share of the perturbation runs (small and picklable)."""
-
-    scenario_yaml: str
-    warmup_strides: int
-    section_delay_s: float
-    max_stride_s: float
-    deltas: tuple
-    # The section (SectionDefinition's fields of the same names).
-    section: str = "delay"
-    event_value_m: float = 0.0
-    restart_lead_s: float = 0.03
-
-
-def run_stride_task(task: StrideTask) -> dict:
-    """Worker: build the diagram, walk to the section, run each perturbation; plain results."""
-    from diagrams.cli import quiet_drake_notices
-    from diagrams.scenario import load_scenario_from_string
-
-    quiet_drake_notices()
-    wall0 = time.perf_counter()
-    stride_map = WalkerStrideMap(load_scenario_from_string(task.scenario_yaml),
-                                 warmup_strides=task.warmup_strides,
-                                 section=task.section,
-                                 section_delay_s=task.section_delay_s,
-                                 event_value_m=task.event_value_m,
-                                 restart_lead_s=task.restart_lead_s,
-                                 max_stride_s=task.max_stride_s)
-    warmup_s = time.perf_counter() - wall0
-    results, run_times = [], []
-    for delta in task.deltas:
-        results.append(stride_map.run_from_section(delta).tolist())
-        run_times.append(dict(stride_map.last_run))
-    gradient = stride_map.gradient
-    return {"z_star": stride_map.z_star.tolist(), "section_time_s": stride_map.section_time,
-            "restart_time_s": stride_map.restart_time,
-            "gradient": None if gradient is None else gradient.tolist(),
-            "run_times": run_times,
-            "coordinates": list(stride_map.section.coordinates),
-            "section": stride_map.section.describe(),
-            "section_fields": dataclasses.asdict(stride_map.section),
-            "section_delay_s": stride_map.section_delay_s, "results": results,
-            "warmup_wall_s": warmup_s, "wall_s": time.perf_counter() - wall0}
-
-
-def walker_batch_map(scenario, *, warmup_strides: int, section_delay_s: float,
-                     max_stride_s: float, workers: int, mapper=None, info: dict | None = None,
-                     section: str = "delay", event_value_m: float = 0.0,
-                     restart_lead_s: float = 0.03, finished: list | None = None):
-    """A batch stride map for floquet_multipliers: splits the deltas over `workers` tasks.
-
-    mapper(function, payloads) -> results in order (default: map_engine on a
-    LocalCluster of `workers` processes; finished, if given, receives each
-    task's output as it ends). info,
-    if given, receives the section, z*, the section time and per-task wall times.
-    """
-    from diagrams.scenario import dump_scenario
-
-    text = dump_scenario(_scenario_for_stability(scenario))
-
-    def batch(deltas):
-        chunks = [tuple(np.asarray(d).tolist() for d in deltas[i::workers])
-                  for i in range(workers)]
-        chunks = [c for c in chunks if c]
-        tasks = [StrideTask(text, warmup_strides, section_delay_s, max_stride_s, c,
-                            section=section, event_value_m=event_value_m,
-                            restart_lead_s=restart_lead_s)
-                 for c in chunks]
-        if mapper is None:
-            outputs = map_engine(run_stride_task, tasks, workers=workers, finished=finished)
-        else:
-            outputs = mapper(run_stride_task, tasks)
-        z_stars = [np.array(o["z_star"]) for o in outputs]
-        if any(not np.array_equal(z_stars[0], z) for z in z_stars[1:]):
-            raise RuntimeError("workers reached different section states: the walk is not "
-                               "reproducible")
-        results = [None] * len(deltas)
-        for w, output in enumerate(outputs):
-            for j, r in enumerate(output["results"]):
-                results[w + j * len(chunks)] = np.array(r)
-        if info is not None:
-            info.update(z_star=z_stars[0], section_time_s=outputs[0]["section_time_s"],
-                        restart_time_s=outputs[0]["restart_time_s"],
-                        gradient=outputs[0]["gradient"],
-                        section_fields=outputs[0]["section_fields"],
-                        coordinates=outputs[0]["coordinates"], section=outputs[0]["section"],
-                        task_wall_s=[o["wall_s"] for o in outputs],
-                        warmup_wall_s=[o["warmup_wall_s"] for o in outputs])
-        return results
-
-    return batch
-
-
-@dataclass(frozen=True)
 class ColumnTask:
-    """One worker's share of the event section's columns (small and picklable)."""
+    """One worker's share of a section's decision-clean columns (small and picklable)."""
 
     scenario_yaml: str
     warmup_strides: int
     max_stride_s: float
+    # The section: "delay" (section_delay_s after the exchange) or "event" (event_value_m,
+    # the runs restarting restart_lead_s before the crossing).
+    section: str
+    section_delay_s: float
     event_value_m: float
     restart_lead_s: float
     # Section coordinates (indices into z) whose columns this worker computes.
@@ -799,14 +737,15 @@ class ColumnTask:
 
 
 def run_column_task(task: ColumnTask) -> dict:
-    """Worker: build the diagram, walk to the event section, decision-clean columns."""
+    """Worker: build the diagram, walk to the section, decision-clean columns."""
     from diagrams.cli import quiet_drake_notices
     from diagrams.scenario import load_scenario_from_string
 
     quiet_drake_notices()
     wall0 = time.perf_counter()
     stride_map = WalkerStrideMap(load_scenario_from_string(task.scenario_yaml),
-                                 warmup_strides=task.warmup_strides, section="event",
+                                 warmup_strides=task.warmup_strides, section=task.section,
+                                 section_delay_s=task.section_delay_s,
                                  event_value_m=task.event_value_m,
                                  restart_lead_s=task.restart_lead_s,
                                  max_stride_s=task.max_stride_s)
@@ -826,14 +765,18 @@ def run_column_task(task: ColumnTask) -> dict:
                                      shrink=task.shrink, halving=task.halving)
                for i in task.columns]
     n = stride_map.dimension
+    p_star = np.asarray(p_star)
+    event = task.section == "event"
     return {"z_star": stride_map.z_star.tolist(),
-            # P(z*): the unperturbed run's closing crossing (its own crossing is z*).
-            "p_star": np.asarray(p_star)[n:].tolist(),
-            "z_start_unperturbed": np.asarray(p_star)[:n].tolist(),
+            # P(z*): the unperturbed stride's end (event: its closing crossing; its own
+            # crossing is z*).
+            "p_star": (p_star[n:] if event else p_star).tolist(),
+            "z_start_unperturbed": p_star[:n].tolist() if event else None,
             "section_time_s": stride_map.section_time, "restart_time_s": stride_map.restart_time,
+            "section_delay_s": stride_map.section_delay_s,
             "stride_end_s": reference_times.get("t_end"),
             "reference_decisions": [list(d) for d in reference],
-            "gradient": stride_map.gradient.tolist(),
+            "gradient": stride_map.gradient.tolist() if event else None,
             "coordinates": list(stride_map.section.coordinates),
             "section": stride_map.section.describe(),
             "section_fields": dataclasses.asdict(stride_map.section),
@@ -841,11 +784,12 @@ def run_column_task(task: ColumnTask) -> dict:
             "warmup_wall_s": warmup_s, "wall_s": time.perf_counter() - wall0}
 
 
-def walker_event_columns(scenario, *, warmup_strides: int, max_stride_s: float,
-                         event_value_m: float, restart_lead_s: float, size: float,
-                         min_size: float, shrink: float, halving: bool, workers: int,
+def walker_clean_columns(scenario, *, section: str, warmup_strides: int, max_stride_s: float,
+                         size: float, min_size: float, shrink: float, halving: bool,
+                         workers: int, section_delay_s: float = 0.15,
+                         event_value_m: float = 0.0, restart_lead_s: float = 0.03,
                          mapper=None, finished: list | None = None, dimension: int = 39) -> dict:
-    """The event section's decision-clean columns over `workers` tasks; returns the merged output.
+    """A section's decision-clean columns over `workers` tasks; returns the merged output.
 
     mapper(function, payloads) -> outputs in order (default: map_engine);
     finished, if given, receives each task's output as the mapper returns it
@@ -855,8 +799,9 @@ def walker_event_columns(scenario, *, warmup_strides: int, max_stride_s: float,
 
     text = dump_scenario(_scenario_for_stability(scenario))
     chunks = [tuple(range(i, dimension, workers)) for i in range(workers)]
-    tasks = [ColumnTask(text, warmup_strides, max_stride_s, event_value_m, restart_lead_s,
-                        c, size, min_size, shrink, halving) for c in chunks if c]
+    tasks = [ColumnTask(text, warmup_strides, max_stride_s, section, section_delay_s,
+                        event_value_m, restart_lead_s, c, size, min_size, shrink, halving)
+             for c in chunks if c]
     if mapper is None:
         outputs = map_engine(run_column_task, tasks, workers=workers, finished=finished)
     else:
@@ -891,6 +836,13 @@ def event_section_estimate(merged: dict, *, half: bool = False) -> dict:
             "residual": section["residual"], "off_section": section["off_section"],
             "start_singular_values": section["start_singular_values"],
             "multipliers": multipliers_of(section["A"]),
+            "clean": all((r["half"] if half else r)["clean"] for r in merged["records"])}
+
+
+def delay_section_estimate(merged: dict, *, half: bool = False) -> dict:
+    """Multipliers of the delay section's map from merged column outputs (h_i, or h_i / 2)."""
+    J = jacobian_from_columns(merged["records"], len(merged["coordinates"]), half=half)
+    return {"jacobian": J, "multipliers": multipliers_of(J),
             "clean": all((r["half"] if half else r)["clean"] for r in merged["records"])}
 
 

@@ -6,20 +6,26 @@
 
 Walks the scenario to the Poincare section closing stride N (the steady walk,
 its section state is the fixed point estimate z*), runs one stride from z* +-
-H e_i for each of the 39 section coordinates (diagrams/stability.py; the runs
+h_i e_i for each of the 39 section coordinates (diagrams/stability.py; the runs
 are spread over --workers processes, each building its own diagram), and
 writes into DIR (built in a temporary sibling folder, renamed at the end).
 
+The columns are decision-clean: each column's step starts at H and is
+divided by 4 (down to --min-perturbation) until both perturbed strides take
+the unperturbed stride's gait-state decisions (exchanges, support side, toe
+pivot, each foot's heel and toe contact flags) at the same 3 ms updates; the
+Jacobian is that of the smooth piece of the stride map that holds z*.
+
 Sections (docs/stability.md): ``delay`` (the default: --section-delay after
-the exchange; fixed steps) and ``event`` (the base crossing the support foot's
-forward position plus --section-value, located between the 1 ms plant
-samples; the columns are decision-clean: each step is divided by 4 until the
-perturbed strides take the same gait-state decisions as the unperturbed one).
+the exchange) and ``event`` (the base crossing the support foot's forward
+position plus --section-value, located between the 1 ms plant samples, the
+map restricted to the section's tangent space).
 
 - ``stability.json``: ``floquet_multipliers`` ([re, im] pairs, by decreasing
   modulus), ``floquet_max_abs``, ``stable``, ``perturbation_size``, the
   section definition and coordinates, z*, the return residual |P(z*) - z*|,
-  the Jacobian, wall times; with ``--halving`` also the multipliers at H/2 and
+  the columns (each one's step and whether it is clean), the Jacobian, wall
+  times; with ``--halving`` also the multipliers at h_i / 2 and
   ``multiplier_change_at_half_perturbation`` (largest distance between the two
   sets matched one to one);
 - ``multipliers.png``: the multipliers against the unit circle.
@@ -60,21 +66,21 @@ def _parse(argv):
     parser.add_argument("--out", required=True, help="output folder")
     parser.add_argument("--section", choices=("delay", "event"), default="delay",
                         help="delay: a fixed time after the exchange (default); event: the base "
-                             "crossing the support foot (docs/stability.md: its columns "
-                             "converge, its multipliers do not yet)")
-    parser.add_argument("--perturbation", type=float, default=None,
-                        help="central-difference step H, in the coordinates' units "
-                             "(m, rad, m/s, rad/s); the first step of each column for the "
-                             "event section (default 1e-3), the step for delay (0.01)")
+                             "crossing the support foot (docs/stability.md: its restriction "
+                             "to the section is ill-conditioned)")
+    parser.add_argument("--perturbation", type=float, default=1.0e-3,
+                        help="the first central-difference step H of each column, in the "
+                             "coordinates' units (m, rad, m/s, rad/s; default 1e-3)")
     parser.add_argument("--min-perturbation", type=float, default=1.0e-6,
-                        help="event: the smallest step a column may shrink to (default 1e-6)")
+                        help="the smallest step a column may shrink to (default 1e-6)")
     parser.add_argument("--section-value", type=float, default=0.0,
                         help="event: base x - support foot x at the section [m] (default 0)")
     parser.add_argument("--restart-lead", type=float, default=0.03,
                         help="event: the runs start this long before the crossing [s] "
                              "(default 0.03)")
     parser.add_argument("--halving", action="store_true",
-                        help="also run at H/2 and report how much the multipliers change")
+                        help="also run each column at half its step and report how much the "
+                             "multipliers change")
     parser.add_argument("--warmup-strides", type=int, default=10,
                         help="strides walked before the section (default 10: the paper's "
                              "20 transient steps)")
@@ -99,8 +105,6 @@ def _check(args):
         scenario = load_scenario(args.scenario)
     except ScenarioError as e:
         raise CliError(str(e)) from None
-    if args.perturbation is None:
-        args.perturbation = 1.0e-3 if args.section == "event" else 1.0e-2
     if not (args.perturbation > 0 and math.isfinite(args.perturbation)):
         raise CliError("--perturbation must be > 0")
     if not (0 < args.min_perturbation <= args.perturbation):
@@ -126,6 +130,13 @@ def _check(args):
     except OutputError as e:
         raise CliError(str(e)) from None
     return scenario, output
+
+
+# How both sections' columns are computed (stability.json's difference_scheme).
+_CLEAN_SCHEME = ("central, decision-clean per column: (P(z*+h_i e_i) - P(z*-h_i e_i)) / 2h_i, "
+                 "h_i = H / 4^k with the smallest k for which both runs take the unperturbed "
+                 "run's gait-state decisions (exchanges, support side, toe pivot, each foot's "
+                 "heel and toe contact flags, at the same 3 ms updates)")
 
 
 def _pairs(values) -> list:
@@ -226,14 +237,15 @@ def _run(args, scenario, output) -> int:
 
 def _run_event(args, scenario, output, finished, wall0) -> int:
     from diagrams.stability import (
-        event_section_estimate, multiplier_change, walker_event_columns)
+        event_section_estimate, multiplier_change, walker_clean_columns)
 
     print(f"vls-stability: event section, 39 decision-clean columns from H = "
           f"{args.perturbation:g} (down to {args.min_perturbation:g})"
           f"{' and at half their steps' if args.halving else ''} on {args.workers} workers "
           f"after {args.warmup_strides} strides of warm-up", file=sys.stderr, flush=True)
-    merged = walker_event_columns(
-        scenario, warmup_strides=args.warmup_strides, max_stride_s=args.max_stride,
+    merged = walker_clean_columns(
+        scenario, section="event", warmup_strides=args.warmup_strides,
+        max_stride_s=args.max_stride,
         event_value_m=args.section_value, restart_lead_s=args.restart_lead,
         size=args.perturbation, min_size=args.min_perturbation, shrink=4.0,
         halving=args.halving, workers=args.workers, mapper=_mapper(args, finished),
@@ -258,10 +270,7 @@ def _run_event(args, scenario, output, finished, wall0) -> int:
         "section_kind": "event",
         "perturbation_size": args.perturbation,
         "min_perturbation_size": args.min_perturbation,
-        "difference_scheme": "central, decision-clean per column: (P(z*+h_i e_i) - "
-                             "P(z*-h_i e_i)) / 2h_i, h_i = H / 4^k with the smallest k for "
-                             "which both runs take the unperturbed run's gait-state decisions "
-                             "(exchanges, support side, toe pivot, at the same update)",
+        "difference_scheme": _CLEAN_SCHEME,
         "section": {
             "definition": merged["section"],
             "function": "base_x - support_foot_x - value [m], crossed upward",
@@ -335,69 +344,89 @@ def _run_event(args, scenario, output, finished, wall0) -> int:
 
 def _run_delay(args, scenario, output, finished, wall0) -> int:
     from diagrams.stability import (
-        floquet_multipliers_at_sizes, multiplier_change, walker_batch_map)
+        delay_section_estimate, multiplier_change, walker_clean_columns)
 
-    out = output.target
-    info = {}
-    batch = walker_batch_map(scenario, warmup_strides=args.warmup_strides,
-                             section_delay_s=args.section_delay, max_stride_s=args.max_stride,
-                             workers=args.workers, mapper=_mapper(args, finished), info=info,
-                             finished=finished)
-    dimension = 39
-    sizes = [args.perturbation] + ([args.perturbation / 2] if args.halving else [])
-    print(f"vls-stability: {len(sizes) * (2 * dimension + 1)} one-stride runs at H = "
-          f"{', '.join(f'{h:g}' for h in sizes)} on {args.workers} workers after "
-          f"{args.warmup_strides} strides of warm-up", file=sys.stderr, flush=True)
-    estimates = floquet_multipliers_at_sizes(batch, dimension, sizes)
-    z_star = np.asarray(info["z_star"])
-    first = estimates[0]
+    print(f"vls-stability: delay section, 39 decision-clean columns from H = "
+          f"{args.perturbation:g} (down to {args.min_perturbation:g})"
+          f"{' and at half their steps' if args.halving else ''} on {args.workers} workers "
+          f"after {args.warmup_strides} strides of warm-up", file=sys.stderr, flush=True)
+    merged = walker_clean_columns(
+        scenario, section="delay", warmup_strides=args.warmup_strides,
+        max_stride_s=args.max_stride, section_delay_s=args.section_delay,
+        size=args.perturbation, min_size=args.min_perturbation, shrink=4.0,
+        halving=args.halving, workers=args.workers, mapper=_mapper(args, finished),
+        finished=finished)
+    z_star, p_star = np.asarray(merged["z_star"]), np.asarray(merged["p_star"])
+    records = merged["records"]
     result = _common(args, scenario)
     result.update({
         "section_kind": "delay",
-        "perturbation_size": sizes[0],
-        "difference_scheme": "central: (P(z*+H e_i) - P(z*-H e_i)) / 2H",
+        "perturbation_size": args.perturbation,
+        "min_perturbation_size": args.min_perturbation,
+        "difference_scheme": _CLEAN_SCHEME,
         "section": {
-            "definition": info["section"],
-            "coordinates": info["coordinates"],
-            "section_time_s": info["section_time_s"],
+            "definition": merged["section"],
+            "coordinates": merged["coordinates"],
+            "section_time_s": merged["section_time_s"],
+            "stride_end_s": merged["stride_end_s"],
             "warmup_strides": args.warmup_strides,
-            "delay_after_exchange_s": args.section_delay,
+            "delay_after_exchange_s": merged["section_delay_s"],
+            "reference_decisions": merged["reference_decisions"],
         },
         "fixed_point": z_star.tolist(),
-        "return_residual_max_abs": float(np.abs(first["p_star"] - z_star).max()),
-        "failed_runs": first["failed_runs"],
-        "jacobian": first["jacobian"].tolist(),
-        "floquet_multipliers": None, "floquet_max_abs": None, "stable": None,
+        "return_residual_max_abs": float(np.abs(p_star - z_star).max()),
+        "columns": [{"coordinate": merged["coordinates"][r["index"]], "h": r["h"],
+                     "clean": r["clean"], "tried": r["tried"],
+                     **({"half_h": r["half"]["h"], "half_clean": r["half"]["clean"]}
+                        if "half" in r else {})} for r in records],
+        "runs": merged["runs"],
     })
-    if first["multipliers"] is not None:
-        result["floquet_multipliers"] = _pairs(first["multipliers"])
-        result["floquet_max_abs"] = float(np.abs(first["multipliers"]).max())
-        result["stable"] = bool(result["floquet_max_abs"] < 1.0)
+    try:
+        estimates = [delay_section_estimate(merged)]
+        if args.halving:
+            estimates.append(delay_section_estimate(merged, half=True))
+    except (ValueError, np.linalg.LinAlgError) as e:  # a failed run (NaN) in a column
+        result.update(floquet_multipliers=None, floquet_max_abs=None, stable=None,
+                      error=f"no multipliers: {e}", columns_raw=merged,
+                      command=" ".join(["vls-stability"] + sys.argv[1:]))
+        _write(output, result, {})
+        print(f"error: no multipliers ({e}); the columns are in {output.target}",
+              file=sys.stderr)
+        return 1
+    first = estimates[0]
+    multipliers = first["multipliers"]
+    result.update({
+        "all_columns_clean": first["clean"],
+        "jacobian": first["jacobian"].tolist(),
+        "floquet_multipliers": _pairs(multipliers),
+        "floquet_max_abs": float(np.abs(multipliers).max()),
+        "stable": bool(np.abs(multipliers).max() < 1.0),
+    })
+    sets = {f"h_i from H = {args.perturbation:g}": multipliers}
     if args.halving:
         half = estimates[1]
         result["half_perturbation"] = {
-            "perturbation_size": sizes[1],
-            "floquet_multipliers": None if half["multipliers"] is None
-            else _pairs(half["multipliers"]),
-            "floquet_max_abs": None if half["multipliers"] is None
-            else float(np.abs(half["multipliers"]).max()),
-            "failed_runs": half["failed_runs"],
-        }
-        if first["multipliers"] is not None and half["multipliers"] is not None:
-            result["multiplier_change_at_half_perturbation"] = multiplier_change(
-                first["multipliers"], half["multipliers"])
+            "perturbation_size": "h_i / 2 per column",
+            "floquet_multipliers": _pairs(half["multipliers"]),
+            "floquet_max_abs": float(np.abs(half["multipliers"]).max()),
+            "all_columns_clean": half["clean"],
+            "jacobian": half["jacobian"].tolist()}
+        for i, column in enumerate(result["columns"]):
+            column["change_at_half"] = float(np.abs(
+                first["jacobian"][:, i] - half["jacobian"][:, i]).max())
+        result["multiplier_change_at_half_perturbation"] = multiplier_change(
+            multipliers, half["multipliers"])
+        sets["h_i / 2"] = half["multipliers"]
     result["wall_s"] = time.perf_counter() - wall0
     result["workers"] = args.workers
     result["command"] = " ".join(["vls-stability"] + sys.argv[1:])
-    _write(output, result, {f"H = {h:g}": e["multipliers"] for h, e in zip(sizes, estimates)})
-    if result["floquet_max_abs"] is None:
-        print(f"error: {len(first['failed_runs'])} perturbed strides failed; "
-              f"partial results in {out}", file=sys.stderr)
-        return 1
-    text = f"max |multiplier| {result['floquet_max_abs']:.3f} at H = {sizes[0]:g}"
+    _write(output, result, sets)
+    unclean = [c["coordinate"] for c in result["columns"] if not c["clean"]]
+    text = (f"max |multiplier| {result['floquet_max_abs']:.3f} (delay section, "
+            f"{len(records) - len(unclean)}/{len(records)} columns clean)")
     if "multiplier_change_at_half_perturbation" in result:
-        text += (f"; change at H/2: {result['multiplier_change_at_half_perturbation']:.3f}")
-    print(f"{text}; wall {result['wall_s']:.0f} s -> {out}")
+        text += f"; change at h/2: {result['multiplier_change_at_half_perturbation']:.3g}"
+    print(f"{text}; wall {result['wall_s']:.0f} s -> {output.target}")
     return 0
 
 

@@ -186,10 +186,20 @@ def test_walker_section_coordinates_round_trip_and_replay(walker_map):
     # The unperturbed stride replays bit for bit, and it is a stride (the state moved on).
     first = m.run_from_section(np.zeros(m.dimension))
     t_first = m.root.get_time()
+    decisions = m.last_run["decisions"]
     again = m.run_from_section(np.zeros(m.dimension))
     np.testing.assert_array_equal(first, again)
+    assert m.last_run["decisions"] == decisions
     assert m.root.get_time() == t_first > m.section_time + 0.8
     assert m._report().support_side == m.support_side
+    # The stride's decisions: the gait update, the exchange count, the support side, the toe
+    # pivot and each foot's (heel, toe) contact flags, at every change; the stride's two
+    # exchanges are among them, and the feet's contact flags change within it.
+    count = m._report().exchange_count
+    assert all(len(d) == 6 and d[0] == int(d[0]) for d in decisions)
+    assert {count - 1, count} <= {d[1] for d in decisions}
+    assert decisions[-1][1:4] == (count, m.support_side, False) or decisions[-1][3]
+    assert len({d[4:] for d in decisions}) >= 3
 
 
 def test_controller_exchange_memory_is_reset_before_use(walker_map):
@@ -236,33 +246,41 @@ def test_cli_refuses_bad_input_naming_it(tmp_path):
 
 
 def test_stability_json_and_figure_from_a_known_map(tmp_path, monkeypatch):
-    # The CLI's output on a stand-in stride map with known multipliers (the walker's
-    # runs are the study's, docs/stability.md): keys, pairs, max modulus, halving.
+    # The CLI's delay-section output on a stand-in stride map with known multipliers (the
+    # walker's runs are the study's, docs/stability.md): keys, pairs, max modulus, halving.
     import diagrams.stability as stability
     import diagrams.stability_cli as cli
 
     A = np.diag(np.linspace(-0.5, 0.9, 39))
     A[0, 1], A[1, 0] = 0.3, -0.3  # a complex pair
+    calls = {}
 
-    def fake_batch_map(scenario, *, info=None, **kwargs):
-        info.update(z_star=np.zeros(39), section_time_s=12.3, coordinates=[f"c{i}" for i in
-                                                                           range(39)],
-                    section="stand-in")
-        return lambda deltas: [A @ d for d in deltas]
+    def fake_clean_columns(scenario, *, section, size, min_size, halving, finished=None,
+                           **kwargs):
+        calls.update(section=section, size=size, min_size=min_size)
+        records = [stability.decision_clean_column(lambda d: (A @ d, ()), i, 39, size=size,
+                                                   min_size=min_size, reference=(),
+                                                   halving=halving) for i in range(39)]
+        return {"z_star": [0.0] * 39, "p_star": [0.0] * 39, "section_time_s": 12.3,
+                "stride_end_s": 13.6, "section_delay_s": 0.15, "reference_decisions": [],
+                "coordinates": [f"c{i}" for i in range(39)], "section": "stand-in",
+                "records": records, "runs": 4 * 39}
 
-    monkeypatch.setattr(stability, "walker_batch_map", fake_batch_map)
+    monkeypatch.setattr(stability, "walker_clean_columns", fake_clean_columns)
     out = tmp_path / "stab"
     args = cli._parse(["--out", str(out), "--section", "delay", "--halving",
                        "--perturbation", "0.02"])
     assert cli.run(args) == 0
+    assert calls == {"section": "delay", "size": 0.02, "min_size": 1e-6}
     data = json.loads((out / "stability.json").read_text())
     multipliers = np.array([complex(re, im) for re, im in data["floquet_multipliers"]])
     np.testing.assert_allclose(np.sort_complex(multipliers), np.sort_complex(np.linalg.eigvals(A)),
                                atol=1e-9)
     assert data["floquet_max_abs"] == pytest.approx(0.9)
-    assert data["stable"] is True
+    assert data["stable"] is True and data["all_columns_clean"] is True
     assert data["perturbation_size"] == 0.02
-    assert data["half_perturbation"]["perturbation_size"] == 0.01
+    assert [c["h"] for c in data["columns"]] == [0.02] * 39
+    assert all(c["half_h"] == 0.01 and c["change_at_half"] < 1e-12 for c in data["columns"])
     assert data["multiplier_change_at_half_perturbation"] < 1e-9
     assert data["section"]["definition"] == "stand-in"
     assert all(len(pair) == 2 for pair in data["floquet_multipliers"])
@@ -405,6 +423,6 @@ def test_walker_event_section_lies_on_the_crossing_and_replays():
     np.testing.assert_array_equal(result[:m.dimension], m.z_star)
     assert m.last_run["t_start"] == m.section_time
     assert m.last_run["t_end"] > m.section_time + 0.8
-    assert [d[1:] for d in m.last_run["decisions"]][-1] == (m._report().exchange_count, "right",
-                                                           False)
+    assert [d[1:4] for d in m.last_run["decisions"]][-1] == (m._report().exchange_count, "right",
+                                                            False)
     assert m._report().support_side == "right"

@@ -58,7 +58,7 @@ def test_event_section_json_restricts_the_map_to_the_section(tmp_path, monkeypat
     import diagrams.stability as stability
     import diagrams.stability_cli as cli
 
-    monkeypatch.setattr(stability, "walker_event_columns", _fake_event_columns)
+    monkeypatch.setattr(stability, "walker_clean_columns", _fake_event_columns)
     out = tmp_path / "stab"
     assert cli.main(["--out", str(out), "--section", "event", "--halving"]) == 0
     data = json.loads((out / "stability.json").read_text())
@@ -88,7 +88,7 @@ def test_interrupt_keeps_the_finished_tasks(tmp_path, monkeypatch, capsys):
         _fake_event_columns(scenario, finished=finished, **kwargs)
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(stability, "walker_event_columns", interrupted_after_one_task)
+    monkeypatch.setattr(stability, "walker_clean_columns", interrupted_after_one_task)
     out = tmp_path / "stab"
     assert cli.main(["--out", str(out), "--section", "event"]) == 130
     err = capsys.readouterr().err.strip().splitlines()
@@ -101,7 +101,7 @@ def test_interrupt_keeps_the_finished_tasks(tmp_path, monkeypatch, capsys):
     def interrupted_at_once(scenario, *, finished=None, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(stability, "walker_event_columns", interrupted_at_once)
+    monkeypatch.setattr(stability, "walker_clean_columns", interrupted_at_once)
     assert cli.main(["--out", str(tmp_path / "none"), "--section", "event"]) == 130
     assert capsys.readouterr().err.strip().splitlines()[-1] == "error: interrupted; no output written"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["stab"]
