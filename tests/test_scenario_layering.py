@@ -35,7 +35,8 @@ def test_the_variants_are_layers_of_high_gain():
         "lagged_contact": "high_gain", "paper_contact": "lagged_contact",
         "cycle_candidate": "high_gain", "short_steps": "high_gain",
         "camera_60hz": "default", "bent_knee_spring": "high_gain",
-        "bent_knee_paced": "bent_knee_spring", "high_gain": None,
+        "bent_knee_paced": "bent_knee_spring", "bent_knee_centered": "bent_knee_paced",
+        "high_gain": None,
         "paper_exact": None}
 
 
