@@ -339,7 +339,8 @@ class SupportKneeSpringConfig:
     """A torsional spring on the support knee about a bent angle (SupportKneeSpring)."""
 
     # Apply the spring (augmented mode only). Exploratory: only the
-    # bent_knee_spring scenario and its layer bent_knee_paced use it
+    # bent_knee_spring scenario and its layers bent_knee_paced and
+    # bent_knee_centered use it
     # (docs/lift_walker.md, "Probe: a support-knee spring").
     enabled: bool = False
     # Spring stiffness k [N m/rad], >= 0.
