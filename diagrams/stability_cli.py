@@ -235,21 +235,27 @@ def _run(args, scenario, output) -> int:
         return _interrupted(args, scenario, output, finished, wall0)
 
 
-def _run_event(args, scenario, output, finished, wall0) -> int:
-    from diagrams.stability import (
-        event_section_estimate, multiplier_change, walker_clean_columns)
+def _clean_columns(args, scenario, finished) -> dict:
+    """The section's decision-clean columns (diagrams/stability.py), on the engine."""
+    from diagrams.stability import walker_clean_columns
 
-    print(f"vls-stability: event section, 39 decision-clean columns from H = "
+    print(f"vls-stability: {args.section} section, 39 decision-clean columns from H = "
           f"{args.perturbation:g} (down to {args.min_perturbation:g})"
           f"{' and at half their steps' if args.halving else ''} on {args.workers} workers "
           f"after {args.warmup_strides} strides of warm-up", file=sys.stderr, flush=True)
-    merged = walker_clean_columns(
-        scenario, section="event", warmup_strides=args.warmup_strides,
-        max_stride_s=args.max_stride,
+    return walker_clean_columns(
+        scenario, section=args.section, warmup_strides=args.warmup_strides,
+        max_stride_s=args.max_stride, section_delay_s=args.section_delay,
         event_value_m=args.section_value, restart_lead_s=args.restart_lead,
         size=args.perturbation, min_size=args.min_perturbation, shrink=4.0,
         halving=args.halving, workers=args.workers, mapper=_mapper(args, finished),
         finished=finished)
+
+
+def _run_event(args, scenario, output, finished, wall0) -> int:
+    from diagrams.stability import event_section_estimate, multiplier_change
+
+    merged = _clean_columns(args, scenario, finished)
     try:
         estimate = event_section_estimate(merged)
     except (ValueError, np.linalg.LinAlgError) as e:  # a failed run (NaN) in a column
@@ -343,19 +349,9 @@ def _run_event(args, scenario, output, finished, wall0) -> int:
 
 
 def _run_delay(args, scenario, output, finished, wall0) -> int:
-    from diagrams.stability import (
-        delay_section_estimate, multiplier_change, walker_clean_columns)
+    from diagrams.stability import delay_section_estimate, multiplier_change
 
-    print(f"vls-stability: delay section, 39 decision-clean columns from H = "
-          f"{args.perturbation:g} (down to {args.min_perturbation:g})"
-          f"{' and at half their steps' if args.halving else ''} on {args.workers} workers "
-          f"after {args.warmup_strides} strides of warm-up", file=sys.stderr, flush=True)
-    merged = walker_clean_columns(
-        scenario, section="delay", warmup_strides=args.warmup_strides,
-        max_stride_s=args.max_stride, section_delay_s=args.section_delay,
-        size=args.perturbation, min_size=args.min_perturbation, shrink=4.0,
-        halving=args.halving, workers=args.workers, mapper=_mapper(args, finished),
-        finished=finished)
+    merged = _clean_columns(args, scenario, finished)
     z_star, p_star = np.asarray(merged["z_star"]), np.asarray(merged["p_star"])
     records = merged["records"]
     result = _common(args, scenario)
