@@ -85,6 +85,7 @@ atlas: $(STAMP)
 	$(BIN)/vls-sweep --base high_gain --study push --duration 15 --out out/atlas/push --force
 	$(BIN)/vls-sweep --base high_gain --study terrain --duration 15 --out out/atlas/terrain --force
 	$(BIN)/vls-sweep --base high_gain --study payload --duration 15 --out out/atlas/payload --force
+	$(BIN)/vls-sweep --base high_gain --study feedforward --duration 15 --out out/atlas/feedforward --force
 
 # The README's gallery: run every program and copy its figures to docs/figures.
 figures: walk fourlink model gains diagram avoid
