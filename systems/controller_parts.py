@@ -6,7 +6,7 @@ docstring, and is tested alone (tests/test_controller_parts.py). Two kinds:
 
 - torque parts (``add_to(u, tick)``) change the law's joint torques, in this
   fixed order (systems/vls_controller.py sums them in one place):
-  GravityCompensation, SoleClip, PushOff, SwingAnkleLevel;
+  GravityCompensation, HeadSpeedDamping, SoleClip, PushOff, SwingAnkleLevel;
 - joint-PD target parts (``write_targets(desired, tick)``) write the desired
   state [q; v] of Drake's implicit joint PD: TrunkUpright, KneePd and the
   SwingLegPlanner (a swing-foot path and the leg's inverse kinematics, the
@@ -180,6 +180,67 @@ class GravityCompensation:
         u_g = c.fraction * chain.actuation_from_chain(g_chain)
         u += u_g
         return math.sqrt(u_g.dot(u_g))
+
+
+@dataclass
+class HeadSpeedDampingConfig:
+    """A horizontal damper at the camera point about a reference walking speed (HeadSpeedDamping)."""
+
+    # Apply the damper (augmented mode only). Exploratory: no shipped
+    # scenario uses it (docs/lift_walker.md, "Ordering the waist by Kz on
+    # the centred walker").
+    enabled: bool = False
+    # Damping b of the horizontal force F_x = -b (v_Cx - v_ref) at the
+    # camera point [N s/m], >= 0.
+    damping_ns_per_m: float = 0.0
+    # Reference speed v_ref of the damper [m/s] (0.597 m/s = 2.15 km/h, the
+    # paper's mean walking speed).
+    reference_speed_mps: float = 0.597
+
+
+class HeadSpeedDamping:
+    """tau = J_h,x^T F_x with F_x = -b (v_Cx - v_ref): a damped speed loop at the head.
+
+    J_h,x is the x row of the law's support-rooted camera-point Jacobian
+    (eq. 31's J_h; tau_1 dropped as there), v_Cx the camera point's world
+    forward speed. The same as the law's Kx term with its target moved back
+    by b (v_Cx - v_ref) / Kx: a target that gives way to a slow walk and
+    holds back a fast one. The force and the speed are at the same point, so
+    relative to a frame moving at v_ref it only takes energy out. Reason (a
+    probe, docs/lift_walker.md): with the foot-relative head target nothing
+    in the law opposes a faster walk, and the Kz term's extension stroke on
+    the newly landed support knee turns into speed that grows with Kz (and
+    lengthens the step and lowers the waist); the world-paced target, the
+    one speed loop the law has, is an under-damped servo (Kx alone, no
+    damping). Written at the controller's 3 ms hold: explicit, so b T is
+    kept small against the body's mass (b T / m = 0.005 at b = 100 N s/m).
+    """
+
+    name = "head_speed_damping"
+
+    def __init__(self, config: HeadSpeedDampingConfig, layout: HumanoidLayout, *,
+                 head_body, p_BC):
+        self.config = config
+        self._layout = layout
+        self._head_body = head_body
+        self._head_frame = head_body.body_frame()
+        self._p_BC = np.asarray(p_BC, dtype=float)
+
+    def camera_speed(self, tick: Tick) -> float:
+        """World forward speed v_Cx of the camera point at this tick [m/s]."""
+        V_WH = tick.velocity(self._head_body)
+        p_HoC_W = tick.pose(self._head_body).rotation().multiply(self._p_BC)
+        return float(V_WH.translational()[0] + np.cross(V_WH.rotational(), p_HoC_W)[0])
+
+    def force(self, tick: Tick) -> float:
+        """F_x at the camera point [N]."""
+        c = self.config
+        return -c.damping_ns_per_m * (self.camera_speed(tick) - c.reference_speed_mps)
+
+    def add_to(self, u: np.ndarray, tick: Tick) -> None:
+        chain = tick.chain
+        J_x = chain.jacobian(self._head_frame, self._p_BC, rows=("x",))
+        u += chain.actuation_from_chain(J_x[0] * self.force(tick))
 
 
 @dataclass
@@ -694,7 +755,7 @@ __all__ = [
     "ControllerPartsConfig", "TrunkUpright", "TrunkUprightConfig", "KneePd",
     "KneePdConfig", "SwingLegPlanner", "SwingLegPlannerConfig",
     "SWING_KNEE_EXTEND_REFERENCES", "SOLE_TORQUE_LOADS", "SWING_FOOT_VERTICAL_PROFILES",
-    "SupportKneeSpring", "SupportKneeSpringConfig",
+    "SupportKneeSpring", "SupportKneeSpringConfig", "HeadSpeedDamping", "HeadSpeedDampingConfig",
 ]
 
 
@@ -710,6 +771,9 @@ class ControllerPartsConfig:
     # + g(q) of the support-rooted chain, not on the swing leg (GravityCompensation).
     gravity_compensation: GravityCompensationConfig = field(
         default_factory=GravityCompensationConfig)
+    # A horizontal damper at the camera point about a reference speed
+    # (HeadSpeedDamping; exploratory: no shipped scenario uses it).
+    head_speed_damping: HeadSpeedDampingConfig = field(default_factory=HeadSpeedDampingConfig)
     # The support ankle's torque clipped to the sole's reach (SoleClip).
     sole_clip: SoleClipConfig = field(default_factory=SoleClipConfig)
     # Support-ankle plantarflexion late in the swing, and the trailing push (PushOff).

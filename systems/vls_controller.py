@@ -2,7 +2,8 @@
 
     controller = law (systems/vls_law.py, eq. 30-33)
                + torque parts, summed in this order after the law:
-                   gravity compensation, sole clip, push-off, swing ankle level
+                   gravity compensation, head speed damping, sole clip, push-off,
+                   swing ankle level
                + joint-PD target parts (the desired state of Drake's joint PD):
                    trunk upright, knee PD, swing-leg planner
     Drake's joint-PD gains: one driver config applied before Finalize
@@ -29,8 +30,8 @@ import numpy as np
 
 from systems.controller_parts import (
     SOLE_TORQUE_LOADS, SWING_FOOT_VERTICAL_PROFILES, SWING_KNEE_EXTEND_REFERENCES,
-    ControllerPartsConfig, GravityCompensation, HumanoidLayout, KneePd, PushOff, SoleClip,
-    SupportKneeSpring, SwingAnkleLevel, SwingLegPlanner, TrunkUpright)
+    ControllerPartsConfig, GravityCompensation, HeadSpeedDamping, HumanoidLayout, KneePd, PushOff,
+    SoleClip, SupportKneeSpring, SwingAnkleLevel, SwingLegPlanner, TrunkUpright)
 from systems.vls_law import (
     ASSUMED_GROUNDS, DESIRED_HEAD_RULES, HIP_FEEDFORWARD_DIRECTIONS, PAPER_PATTERN, Tick, VlsLaw, VlsLawConfig,
     clip_scalar, feedforward_torques, sagittal_pose_error)
@@ -105,6 +106,9 @@ class AugmentedVlsController(VlsLaw):
         self.torque_parts = []
         if p.gravity_compensation.enabled:
             self.torque_parts.append(GravityCompensation(p.gravity_compensation, layout))
+        if p.head_speed_damping.enabled:
+            self.torque_parts.append(HeadSpeedDamping(
+                p.head_speed_damping, layout, head_body=self._law.head_body, p_BC=self._law.p_BC))
         if p.sole_clip.enabled:
             self.torque_parts.append(SoleClip(p.sole_clip, layout))
         if p.push_off.enabled:

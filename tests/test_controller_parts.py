@@ -12,12 +12,14 @@ import numpy as np
 import pytest
 
 from pydrake.math import RigidTransform
+from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.multibody.plant import MultibodyPlant
 
 from controller_fixture import welded_gravity_torques
 from models.humanoid import add_humanoid, standing_positions
 from systems.controller_parts import (
-    GravityCompensation, GravityCompensationConfig, HumanoidLayout, KneePd, KneePdConfig,
+    GravityCompensation, GravityCompensationConfig, HeadSpeedDamping, HeadSpeedDampingConfig,
+    HumanoidLayout, KneePd, KneePdConfig,
     PushOff, PushOffConfig, SoleClip, SoleClipConfig, SwingAnkleLevel, SwingAnkleLevelConfig,
     SupportKneeSpring, SupportKneeSpringConfig, SwingLegPlanner, SwingLegPlannerConfig,
     TrunkUpright, TrunkUprightConfig)
@@ -198,6 +200,55 @@ def test_support_knee_spring_acts_on_the_support_knee_only(model):
     assert part.torque(_tick(model, context)) == 0.0
     knee.set_angle(context, 0.45)
     assert part.torque(_tick(model, context)) == pytest.approx(-18.0)
+
+
+def test_head_speed_damping_is_a_horizontal_force_at_the_camera_through_the_welded_jacobian(model):
+    plant, humanoid, layout, _ = model
+    # Both soles flat for the welded reference, the body leaning forward.
+    context = _stance(plant, humanoid, pitch=0.1)
+    for name, angle in (("left_hip", 0.0), ("left_knee", 0.0), ("left_ankle", -0.1),
+                        ("right_ankle", -0.1)):
+        plant.GetJointByName(name).set_angle(context, angle)
+    # The whole robot translating forward at 0.9 m/s and pitching at 0.5 rad/s.
+    plant.GetJointByName("base_x").set_translation_rate(context, 0.9)
+    plant.GetJointByName("base_pitch").set_angular_rate(context, 0.5)
+    head = plant.GetBodyByName("head")
+    p_BC = np.array([0.05, 0.0, 0.10])
+    part = HeadSpeedDamping(HeadSpeedDampingConfig(
+        enabled=True, damping_ns_per_m=200.0, reference_speed_mps=0.6), layout,
+        head_body=head, p_BC=p_BC)
+    tick = _tick(model, context)
+    # Camera-point speed: base rate + omega x r (pitch about +y: v_x += w z_rel).
+    X_WH = plant.EvalBodyPoseInWorld(context, head)
+    base = plant.GetJointByName("base_pitch").frame_on_child().CalcPoseInWorld(context).translation()
+    p_BaseC = X_WH.multiply(p_BC) - base
+    v_expected = 0.9 + 0.5 * p_BaseC[2]
+    assert part.camera_speed(tick) == pytest.approx(v_expected, abs=1e-9)
+    F = -200.0 * (v_expected - 0.6)
+    assert part.force(tick) == pytest.approx(F, abs=1e-7)
+    assert F < -50.0  # faster than the reference: pushed back
+    u = np.full(plant.num_actuators(), 1.5)
+    part.add_to(u, tick)
+    # Second method: J^T F of the reference model welded at the right sole.
+    reference, _ = welded_gravity_torques(plant, humanoid, context, "right")
+    reference_context = reference.CreateDefaultContext()
+    for name in humanoid.actuated_joint_names:
+        reference.GetJointByName(name).set_angle(
+            reference_context, plant.GetJointByName(name).get_angle(context))
+    J = reference.CalcJacobianTranslationalVelocity(
+        reference_context, JacobianWrtVariable.kV, reference.GetBodyByName("head").body_frame(),
+        p_BC, reference.world_frame(), reference.world_frame())
+    for name in humanoid.actuated_joint_names:
+        expected = 0.0 if name.startswith("left_") else J[0, reference.GetJointByName(
+            name).velocity_start()] * F
+        assert u[_row(plant, name)] - 1.5 == pytest.approx(expected, abs=1e-7), name
+    # A forward force at the head pulls back through the support ankle (dorsiflexion).
+    assert abs(u[_row(plant, "right_ankle")] - 1.5) > 20.0
+    # At the reference speed, no torque.
+    plant.GetJointByName("base_x").set_translation_rate(context, 0.6 - 0.5 * p_BaseC[2])
+    u = np.zeros(plant.num_actuators())
+    part.add_to(u, _tick(model, context))
+    np.testing.assert_allclose(u, 0.0, atol=1e-9)
 
 
 def test_trunk_upright_makes_the_support_hip_pd_a_pelvis_pitch_pd(model):
