@@ -5,7 +5,10 @@
 GAIT_SWEEP is a Kz scan (a vls-sweep folder with runs.parquet; waist
 height, support-knee flexion, step and speed), DRM_SWEEP the shorter scan
 with `drm_monitor.enabled=true` (mean DRMSI and mean per-step RMSI range;
-"-" or absent: those two panels are left empty).
+"-" or absent: those two panels are left empty). Either may be several
+folders joined by commas (one line per folder, labelled by its name; the
+ko scan of "Ordering the waist by Kz on the centred walker" draws its
+damped scan over the undamped one this way).
 Each may hold several lines (other swept keys): one line per value. Red x:
 the run fell (its means are up to the fall). Writes lo_kz_scan.png next
 to this script unless OUT.png is given.
@@ -28,19 +31,25 @@ SHORT = {"controller.support_knee_spring.flexion_rad": "theta0",
          "controller.desired_head_height_m": "zd",
          "controller.desired_head_speed_mps": "vd",
          "controller.swing_leg_planner.speed_gain_s": "sg",
-         "controller.gravity_compensation.fraction": "f"}
+         "controller.gravity_compensation.fraction": "f",
+         "controller.head_speed_damping.damping_ns_per_m": "b"}
 
 
 def lines(runs):
     """(label, runs sorted by Kz) per combination of the other swept keys."""
     others = [c for c in runs.columns if c.startswith("controller.") and c != KZ]
     others = [c for c in others if runs[c].nunique() > 1]
+    if runs["sweep"].nunique() > 1:
+        others = ["sweep"] + others
     if not others:
         yield "", runs.sort_values(KZ)
         return
-    for key, group in runs.groupby(others):
+    # dropna=False: a folder that does not sweep a key another one sweeps
+    # has no value there, and is still drawn.
+    for key, group in runs.groupby(others, dropna=False):
         key = key if isinstance(key, tuple) else (key,)
-        label = ", ".join("%s=%g" % (SHORT.get(n, n), v) for n, v in zip(others, key))
+        label = ", ".join(v if n == "sweep" else "%s=%g" % (SHORT.get(n, n), v)
+                          for n, v in zip(others, key) if n == "sweep" or pd.notna(v))
         yield label, group.sort_values(KZ)
 
 
@@ -55,24 +64,31 @@ def panel(axis, runs, column, ylabel, title):
     axis.grid(alpha=0.3)
 
 
-def describe(folder):
-    """'NAME, D s' from the sweep's sweep.json."""
-    spec = json.loads((folder / "sweep.json").read_text())["spec"]
-    return "%s, %g s runs" % (folder.name, spec["duration_s"])
+def describe(folders):
+    """'NAME, D s' from each sweep's sweep.json."""
+    return "; ".join("%s, %g s runs" % (folder.name, json.loads(
+        (folder / "sweep.json").read_text())["spec"]["duration_s"]) for folder in folders)
+
+
+def read(argument):
+    """(runs of the comma-separated folders, with a 'sweep' column, their description)."""
+    folders = [Path(name) for name in argument.split(",")]
+    runs = pd.concat([pd.read_parquet(folder / "runs.parquet").assign(sweep=folder.name)
+                      for folder in folders], ignore_index=True)
+    return runs, describe(folders)
 
 
 def main():
-    gait_dir = Path(sys.argv[1])
-    drm_dir = Path(sys.argv[2]) if len(sys.argv) > 2 and sys.argv[2] != "-" else None
+    drm_arg = sys.argv[2] if len(sys.argv) > 2 and sys.argv[2] != "-" else None
     out = Path(sys.argv[3]) if len(sys.argv) > 3 else HERE / "lo_kz_scan.png"
-    gait, gait_s = pd.read_parquet(gait_dir / "runs.parquet"), describe(gait_dir)
+    gait, gait_s = read(sys.argv[1])
     fig, axes = plt.subplots(2, 3, figsize=(11, 6), dpi=90)
     panel(axes[0, 0], gait, "mean_waist_height_m", "mean waist height [m]", gait_s)
     panel(axes[0, 1], gait, "mean_knee_flexion_rad", "support-knee flexion [rad]", gait_s)
     panel(axes[0, 2], gait, "mean_step_length_m", "mean step [m]", gait_s)
     panel(axes[1, 0], gait, "mean_speed_kmh", "mean speed [km/h]", gait_s)
-    if drm_dir is not None:
-        drm, drm_s = pd.read_parquet(drm_dir / "runs.parquet"), describe(drm_dir)
+    if drm_arg is not None:
+        drm, drm_s = read(drm_arg)
         panel(axes[1, 1], drm, "drmsi_mean", "mean DRMSI", drm_s)
         panel(axes[1, 2], drm, "rmsi_mean_step_range", "mean per-step RMSI range", drm_s)
     else:
