@@ -78,7 +78,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from systems.lapack_kernels import solve_into, svd_reduced
+from systems.lapack_kernels import einsum, solve_into, svd_reduced
 
 PAPER_SCALE = 100.0
 """The paper's singular-value multiplier (spec 1.4)."""
@@ -752,14 +752,21 @@ def _planar_spectra(M, J_task, J_links, rtol: float) -> ReconfigurationSpectra |
     # before the projection is a rank reference).
     axes = _symmetric_2x2_eigenvectors(both @ both.swapaxes(-1, -2))
     rows = axes.swapaxes(-1, -2) @ both                     # rows sigma_j v_j^T
-    sigma_both = np.sqrt(np.einsum("...ij,...ij->...i", rows, rows))
+    sigma_both = np.sqrt(einsum("...ij,...ij->...i", rows, rows))
     sigma = sigma_both[0]
-    # Rank references (module docstring): the matrix itself, the link's
-    # matrix before the projection and the task's, whichever is largest.
-    reference = np.maximum(np.maximum(sigma_both[1, ..., 0], task_sigma[:, :1]), sigma[..., 0])
-    rank = (sigma > rtol * reference[..., None]).sum(axis=-1)
     if not math.isfinite(sigma.sum()):
         return None
+    # Rank references (module docstring): the matrix itself, the link's
+    # matrix before the projection and the task's, whichever is largest
+    # (for 2 x L rows of two singular values a Python loop is cheaper than
+    # numpy's calls, and gives the same products and comparisons).
+    (dynamic_after, kinematic_after), (dynamic_before, kinematic_before) = sigma_both.tolist()
+    rank = np.array([
+        [(s_1 > tolerance) + (s_2 > tolerance)
+         for (s_1, s_2), (before_1, _) in zip(after, before)
+         for tolerance in (rtol * max(before_1, task_first, s_1),)]
+        for after, before, task_first in ((dynamic_after, dynamic_before, dynamic_first),
+                                          (kinematic_after, kinematic_before, kinematic_first))])
     return ReconfigurationSpectra(axes=axes[0], singular_values=sigma, rank=rank,
                                   task_singular_values=task_sigma)
 

@@ -151,6 +151,7 @@ class DrmEvaluator:
             + [6 * (k + 1) + self._link_row_array for k in range(len(self._links))])
         self._points = (task,) + self._links
         self._world = plant.world_frame()
+        self._nv = plant.num_velocities()
         self._T = None if T is None else self._check_T(T)
         self._scale = float(scale)
         self._rtol = float(rtol)
@@ -167,7 +168,7 @@ class DrmEvaluator:
 
     def _check_T(self, T) -> np.ndarray:
         T = np.asarray(T, dtype=float)
-        nv = self._plant.num_velocities()
+        nv = self._nv
         if T.ndim != 2 or T.shape[0] != nv:
             raise ValueError(f"T must be an (nv x nc) = ({nv} x nc) matrix, got shape {T.shape}")
         return T
@@ -185,7 +186,7 @@ class DrmEvaluator:
         J_all = np.concatenate([
             plant.CalcJacobianSpatialVelocity(
                 context, JacobianWrtVariable.kV, point.frame, point.p_FQ, world, world)
-            for point in self._points])[self._stacked_rows]
+            for point in self._points]).take(self._stacked_rows, axis=0)  # take: cheaper than [rows]
         if T is not None:
             M = T.T @ M @ T
             J_all = J_all @ T

@@ -81,7 +81,9 @@ Units: Lambda_i maps a torque [N m] to an acceleration [m/s^2], so a radius is
 
 import dataclasses
 import functools
+import itertools
 import math
+import operator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -288,7 +290,8 @@ class DrmSample:
         for name in self._ARRAY_FIELDS:
             value = getattr(self, name)
             if isinstance(value, np.ndarray):
-                value.flags.writeable = False
+                # setflags: a third of the cost of ``value.flags.writeable = False``.
+                value.setflags(write=False)
 
     def __deepcopy__(self, memo):
         # Drake clones abstract values (deepcopy for Python objects), e.g. an
@@ -452,14 +455,13 @@ class HumanoidDrmEvaluator:
                 scale=p.scale, rtol=p.rtol)
         self._dims = p.nominal_dimensions()
         self._ball = None if self._dims is None else unit_ball_volume(self._dims)
-        # Per-sample constants: DRM and RM stacked (2L), the singular-value index.
-        self._origin = np.zeros(3)
-        self._world = plant.world_frame()
-        self._rows2 = np.arange(2 * self.num_links)
-        if self._dims is not None:
-            self._dims2 = np.concatenate([self._dims, self._dims])
-            self._ball2 = np.concatenate([self._ball, self._ball])
-            self._last_counted2 = self._dims2 - 1
+        # Per-sample constants.
+        # The fixed dimensions and unit-ball volumes of DRM then RM, as lists
+        # for Evaluate's loop (None: each sample's rank is its dimension).
+        L2 = 2 * self.num_links
+        self._dims_list = [None] * L2 if self._dims is None else 2 * self._dims.tolist()
+        self._balls_list = [None] * L2 if self._dims is None else 2 * np.asarray(self._ball).tolist()
+        self._ball_of_rank = [unit_ball_volume(r) for r in range(len(p.link_rows) + 1)]
         # Embeds the link rows into world 3-vectors: E (3 x p).
         self._E = np.zeros((3, len(p.link_rows)))
         for j, row in enumerate(p.link_rows):
@@ -512,26 +514,35 @@ class HumanoidDrmEvaluator:
         # Eq. 14-19 and RM: the DRM library, all points at once (the singular
         # systems only: no matrix is kept); DRM then RM along the first axis, (2L, ...).
         stack = reconfiguration_spectra(mats.M, mats.J_task, mats.J_links, rtol=p.rtol)
-        yoshikawa = math.prod(p.scale * s for s in stack.task_singular_values[0].tolist())
+        scale = p.scale
+        yoshikawa = math.prod(scale * s for s in stack.task_singular_values[0].tolist())
         k = stack.singular_values.shape[-1]
-        sigma = p.scale * stack.singular_values.reshape(2 * L, k)
+        sigma = scale * stack.singular_values.reshape(2 * L, k)
         rank = stack.rank.reshape(2 * L)
-        # products[:, j] = the product of the j + 1 largest radii.
-        products = np.cumprod(sigma, axis=-1)
-        # The product of the counted radii (0 for a point).
-        measure = np.where(rank > 0, products[self._rows2, rank - 1], 0.0)
-        if self._dims is None:
-            # Each sample's rank as the dimension (systems.drm.shape_index).
-            volume = unit_ball_volume(rank) * measure
-        else:
-            # Fixed dimensions d_i (eq. 26): the d_i largest radii, 0 below rank d_i.
-            volume = np.where(rank >= self._dims2, self._ball2 * products[self._rows2, self._last_counted2],
-                              0.0)
-        drmsi, rmsi = volume.reshape(2, L).sum(axis=-1).tolist()
-        world = self._world
-        # (3, 1) columns side by side, read as rows (L, 3).
-        p_WC = np.concatenate([self._plant.CalcPointsPositions(plant_context, frame, self._origin, world)
-                               for frame in self._link_frames[support_side]], axis=1).T
+        # The measure (the product of the counted radii, 0 for a point) and
+        # the volume (eq. 26) of each of the 2L ellipsoids, in plain Python:
+        # for 2L = 10 rows of k = 2 radii a loop is cheaper than numpy's
+        # calls. The running products are np.cumprod's (the same order of
+        # multiplication) and the sums np.sum's (for so few terms numpy adds
+        # in order), so the numbers are those of the vectorised form.
+        measures, volumes = [], []
+        for radii, r, d, ball in zip(sigma.tolist(), rank.tolist(), self._dims_list,
+                                     self._balls_list):
+            # products[j] = the product of the j + 1 largest radii.
+            products = list(itertools.accumulate(radii, operator.mul))
+            measures.append(products[r - 1] if r > 0 else 0.0)
+            if d is None:
+                # Each sample's rank as the dimension (systems.drm.shape_index).
+                volumes.append(self._ball_of_rank[r] * measures[-1])
+            else:
+                # Fixed dimensions d_i (eq. 26): the d_i largest radii, 0 below rank d_i.
+                volumes.append(ball * products[d - 1] if r >= d else 0.0)
+        drmsi = sum(volumes[:L])
+        rmsi = sum(volumes[L:])
+        measure = np.array(measures)
+        # The frames' origins (one call each; cheaper than CalcPointsPositions).
+        p_WC = np.array([frame.CalcPoseInWorld(plant_context).translation()
+                         for frame in self._link_frames[support_side]])
         return DrmSample(
             time=float(time),
             support_side=support_side,

@@ -1,11 +1,13 @@
-"""numpy.linalg's LAPACK kernels without numpy's Python wrappers, for small matrices.
+"""numpy.linalg's LAPACK kernels (and einsum's) without numpy's Python wrappers, for small matrices.
 
 ``np.linalg.solve``, ``np.linalg.svd`` and ``np.linalg.inv`` check their
 arguments, pick a gufunc of ``numpy.linalg._umath_linalg`` and call it inside
 an ``errstate`` context: some 15-30 us per call on this project's machines,
 which for the DRM monitor's 3 x 3 to 17 x 17 matrices is as much as LAPACK's
 own work. The functions here call the same gufuncs directly, so they give the
-same numbers bit for bit.
+same numbers bit for bit. ``np.einsum`` likewise parses its arguments in
+Python before it calls its C kernel (``c_einsum``; about 6 of the 10 us of
+the DRM monitor's row norms): :func:`einsum` calls the kernel.
 
 The gufuncs are private numpy API. They are used only if they exist and, on a
 test matrix at import, give exactly the public functions' results; otherwise
@@ -21,7 +23,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["AVAILABLE", "solve_into", "svd_reduced", "inv"]
+__all__ = ["AVAILABLE", "solve_into", "svd_reduced", "inv", "einsum"]
 
 
 class _Kernels(NamedTuple):
@@ -60,6 +62,27 @@ _KERNELS = _kernels()
 
 AVAILABLE = _KERNELS is not None
 """True if the gufuncs are called directly (else the public numpy.linalg functions)."""
+
+
+def _c_einsum():
+    """numpy's C einsum if it exists and reproduces ``np.einsum`` exactly, else ``np.einsum``."""
+    try:
+        from numpy._core.multiarray import c_einsum
+    except ImportError:
+        try:
+            from numpy.core.multiarray import c_einsum
+        except ImportError:
+            return np.einsum
+    a = np.random.default_rng(13).standard_normal((2, 5, 2, 17))
+    try:
+        same = np.array_equal(c_einsum("...ij,...ij->...i", a, a), np.einsum("...ij,...ij->...i", a, a))
+    except Exception:          # another numpy's private API: use the public function
+        return np.einsum
+    return c_einsum if same else np.einsum
+
+
+einsum = _c_einsum()
+"""``np.einsum`` without its Python wrapper (no ``optimize``, ``out`` only by keyword)."""
 
 
 def solve_into(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:

@@ -396,7 +396,7 @@ class SupportRootedDynamics:
             self._p_FootToe, world, world)
         A = J_toe[_CONSTRAINT_ROW_SLICE]         # pitch, x, z
         A_b_inv = lapack_kernels.inv(A[:, self._base_index])
-        A_j = A[:, v_index]
+        A_j = A.take(v_index, axis=1)             # take: cheaper than [:, v_index]
         T = T0.copy()
         T[base_block] = -A_b_inv @ A_j
         if toe_pivot:
