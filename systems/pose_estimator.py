@@ -111,6 +111,7 @@ from pydrake.systems.framework import ValueProducer
 from models.humanoid import BASE_JOINT_NAMES
 from systems.leaf_system import ProjectLeafSystem
 from systems.pose_sensor import pack_pose, unpack_pose
+from systems.transforms import transform
 
 # One pose in discrete state (pack_pose): R row-major (9) then p (3).
 _SLOT = 12
@@ -221,7 +222,7 @@ class HeadPoseEstimator(ProjectLeafSystem):
         plant_context = self._plant_context_cache.Eval(context)
         X_FB = self._plant.CalcRelativeTransform(
             plant_context, self._foot_frames[side], self._head_frame)
-        return X_FB.multiply(self._X_BH)
+        return transform(X_FB, self._X_BH)
 
     def _odometry(self, context) -> tuple[RigidTransform, str]:
         value = context.get_discrete_state(self._odometry_state).get_value()
@@ -229,7 +230,7 @@ class HeadPoseEstimator(ProjectLeafSystem):
 
     def _X_OH_now(self, context) -> RigidTransform:
         X_OF, side = self._odometry(context)
-        return X_OF.multiply(self._X_FH(context, side))
+        return transform(X_OF, self._X_FH(context, side))
 
     # Events.
     def _Initialize(self, context, discrete_state):
@@ -254,14 +255,14 @@ class HeadPoseEstimator(ProjectLeafSystem):
         X_FFnew = self._plant.CalcRelativeTransform(
             plant_context, self._foot_frames[side], self._foot_frames[new_side])
         discrete_state.get_mutable_vector(self._odometry_state).SetFromVector(
-            np.concatenate([pack_pose(X_OF.multiply(X_FFnew)), [1.0 if new_side == "left" else 0.0]]))
+            np.concatenate([pack_pose(transform(X_OF, X_FFnew)), [1.0 if new_side == "left" else 0.0]]))
 
     def _correction(self, context, frame: RigidTransform, X_OH_capture: RigidTransform):
         """X_OR from the frame and the odometry at its capture, and whether the frame was new."""
         stored = context.get_discrete_state(self._correction_state).get_value()
         if stored[2 * _SLOT] > 0.5 and np.array_equal(pack_pose(frame), stored[_SLOT:2 * _SLOT]):
             return unpack_pose(stored[:_SLOT]), False  # a repeated (dropped) frame
-        return X_OH_capture.multiply(frame), True
+        return transform(X_OH_capture, frame), True
 
     def _Sample(self, context, discrete_state):
         # Simultaneous with the sensor's sample: the frame seen here is the one
@@ -283,7 +284,7 @@ class HeadPoseEstimator(ProjectLeafSystem):
             return
         X_OH = self._X_OH_now(context)
         if self._buffer_length == 0:
-            X_OR = X_OH.multiply(frame)  # the frame is current
+            X_OR = transform(X_OH, frame)  # the frame is current
         else:
             ring = context.get_discrete_state(self._ring_state).get_value()
             X_OR, _ = self._correction(context, frame, unpack_pose(ring[:_SLOT]))

@@ -27,6 +27,7 @@ from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.framework import ValueProducer
 
 from systems.leaf_system import ProjectLeafSystem
+from systems.transforms import transform
 
 # One measurement stored in discrete state: R_HR row-major (9) then p_HR (3).
 _SLOT = 12
@@ -159,8 +160,8 @@ class HeadPoseSensor(ProjectLeafSystem):
         plant_context = self._plant_context_cache.Eval(context)
         X_WB = self._plant.EvalBodyPoseInWorld(plant_context, self._head_body)
         X_WR = self._plant.EvalBodyPoseInWorld(plant_context, self._target_body)
-        X_WH = X_WB.multiply(self._X_BH)
-        return X_WH.inverse().multiply(X_WR)
+        X_WH = transform(X_WB, self._X_BH)
+        return transform(X_WH.inverse(), X_WR)
 
     def _CalcExact(self, context, output):
         output.set_value(self._true_X_HR(context))

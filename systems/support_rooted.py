@@ -237,7 +237,7 @@ class SupportRootedChain:
             self._context(),
             JacobianWrtVariable.kV, frame,
             np.asarray(p_FoFp, dtype=float).reshape(3, 1), world, world)
-        return J[index] @ self.T
+        return J.take(index, axis=0) @ self.T      # take: cheaper than J[index]
 
     def actuation_from_chain(self, tau_chain) -> np.ndarray:
         """Chain torques -> the humanoid's actuation vector.
@@ -253,7 +253,7 @@ class SupportRootedChain:
                              f"({len(self.coordinate_names)},), got "
                              f"{tau_chain.shape}")
         joints = tau_chain[1:] if self.toe_pivot else tau_chain
-        return joints[self._actuator_columns]
+        return joints.take(self._actuator_columns)  # take: cheaper than joints[columns]
 
 
 class SupportRootedDynamics:

@@ -24,6 +24,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from systems.leaf_system import ProjectLeafSystem
 from systems.pose_sensor import rotation_vector
 from systems.support_rooted import SupportRootedDynamics
+from systems.transforms import rotate, transform
 
 
 def law_torques(tick: "Tick", law: "LawConstants"):
@@ -35,10 +36,10 @@ def law_torques(tick: "Tick", law: "LawConstants"):
     """
     # Eq. 30: H_T_Hd = H_T_R (Hd_T_R)^-1, with Hd given relative to R.
     x_d = desired_head_x(law.config, tick.t, tick.head_x_reference, tick.t1)
-    X_WH_measured = law.X_WR.multiply(tick.X_HR.inverse())
+    X_WH_measured = transform(law.X_WR, tick.X_HR.inverse())
     X_WHd = RigidTransform(law.R_WHd, np.array(
         [x_d, X_WH_measured.translation()[1], law.desired_head_z(x_d)]))
-    X_HdR = X_WHd.inverse().multiply(law.X_WR)
+    X_HdR = transform(X_WHd.inverse(), law.X_WR)
     dpsi = sagittal_pose_error(tick.X_HR, X_HdR, law.X_WR.rotation())
     # Eq. 31: tau_h = J_h^T Kp dpsi on the support-rooted chain (tau_1 dropped).
     J_h = tick.chain.jacobian(law.head_frame, law.p_BC, rows=PAPER_PATTERN)
@@ -144,10 +145,10 @@ def sagittal_pose_error(X_HR: RigidTransform, X_HdR: RigidTransform,
     the measured R_RH = R_HR^T, then into the world with the known R_WR.
     Pitch: the y component of the rotation vector of R_HHd, rotated the same way.
     """
-    X_HHd = X_HR.multiply(X_HdR.inverse())
-    R_WH = R_WR.multiply(X_HR.rotation().inverse())
-    p_W = R_WH.multiply(X_HHd.translation())
-    w_W = R_WH.multiply(rotation_vector(X_HHd.rotation()))
+    X_HHd = transform(X_HR, X_HdR.inverse())
+    R_WH = rotate(R_WR, X_HR.rotation().inverse())
+    p_W = rotate(R_WH, X_HHd.translation())
+    w_W = rotate(R_WH, rotation_vector(X_HHd.rotation()))
     return np.array([w_W[1], p_W[0], p_W[2]])
 
 

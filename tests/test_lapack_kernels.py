@@ -31,3 +31,16 @@ def test_a_singular_matrix_gives_non_finite_numbers_not_garbage():
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             assert not np.isfinite(lapack_kernels.inv(singular)).all()
+
+
+def test_einsum_kernel_gives_np_einsum_numbers_bit_for_bit():
+    """The DRM monitor's row norms (and another contraction) through einsum's C kernel."""
+    rng = np.random.default_rng(2)
+    rows = rng.standard_normal((2, 2, 5, 2, 17))
+    np.testing.assert_array_equal(lapack_kernels.einsum("...ij,...ij->...i", rows, rows),
+                                  np.einsum("...ij,...ij->...i", rows, rows))
+    a, x = rng.standard_normal((4, 3, 7)), rng.standard_normal((4, 3))
+    np.testing.assert_array_equal(lapack_kernels.einsum("...rk,...r->...k", a, x),
+                                  np.einsum("...rk,...r->...k", a, x))
+    # The C kernel is the one np.einsum calls without `optimize` (numpy 1.26 and 2.x).
+    assert lapack_kernels.einsum is not np.einsum
