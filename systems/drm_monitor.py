@@ -287,11 +287,25 @@ class DrmSample:
                      "scaled_singular_values")
 
     def __post_init__(self):
+        self._freeze_arrays()
+
+    def _freeze_arrays(self) -> None:
         for name in self._ARRAY_FIELDS:
             value = getattr(self, name)
             if isinstance(value, np.ndarray):
                 # setflags: a third of the cost of ``value.flags.writeable = False``.
                 value.setflags(write=False)
+
+    @classmethod
+    def _of_fields(cls, **fields) -> "DrmSample":
+        """``DrmSample(**fields)`` given every field, at a fifth of its cost (the monitor makes one
+        every 3 ms): the generated __init__ of a frozen dataclass sets each of the 17 fields
+        through object.__setattr__; this fills the instance's __dict__ at once (the same
+        instance: fields, equality, repr, immutability, read-only arrays)."""
+        sample = object.__new__(cls)
+        sample.__dict__.update(fields)
+        sample._freeze_arrays()
+        return sample
 
     def __deepcopy__(self, memo):
         # Drake clones abstract values (deepcopy for Python objects), e.g. an
@@ -543,7 +557,7 @@ class HumanoidDrmEvaluator:
         # The frames' origins (one call each; cheaper than CalcPointsPositions).
         p_WC = np.array([frame.CalcPoseInWorld(plant_context).translation()
                          for frame in self._link_frames[support_side]])
-        return DrmSample(
+        return DrmSample._of_fields(
             time=float(time),
             support_side=support_side,
             toe_pivot=bool(toe_pivot),
@@ -579,7 +593,7 @@ class HumanoidDrmEvaluator:
         toe_pivot = bool(vector[4 * L + 3] > 0.5)
         rank = vector[2 + 2 * L:2 + 4 * L].astype(int)
         end_p, end_axes = 1 + 3 * L, 1 + 3 * L + 2 * L * p * p
-        return DrmSample(
+        return DrmSample._of_fields(
             time=float(drawing[0]),
             support_side=support_side,
             toe_pivot=toe_pivot,

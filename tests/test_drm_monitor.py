@@ -438,3 +438,27 @@ def test_sample_round_trips_through_the_discrete_state(free):
     np.testing.assert_array_equal(output.p_WC, sample.p_WC)
     assert output.drm_ellipsoids[1].dimension == sample.drm_ellipsoids[1].dimension
     assert (output.support_side, output.toe_pivot, output.time) == ("left", True, 0.0)
+
+
+def test_a_sample_made_from_its_fields_equals_the_dataclass_made_one():
+    """DrmSample._of_fields (the monitor's fast construction) makes the instance __init__ makes."""
+    from systems.drm_monitor import DrmSample
+    L = 2
+    fields = dict(
+        time=0.25, support_side="left", toe_pivot=False, coordinate_names=("a", "b"),
+        labels=("knee", "hip"), joint_names=("left_knee", "left_hip"), drmsi=1.5, rmsi=2.5,
+        drmm=np.array([1.0, 2.0]), rmm=np.array([3.0, 4.0]), drm_rank=np.array([1, 2]),
+        rm_rank=np.array([2, 2]), dynamic_manipulability=7.0, p_WC=np.zeros((L, 3)),
+        axes=np.tile(np.eye(2), (2 * L, 1, 1)), rows_in_world=np.eye(3)[:, [0, 2]],
+        scaled_singular_values=np.ones((2 * L, 2)))
+    assert set(fields) == {f.name for f in dataclasses.fields(DrmSample)}
+    fast = DrmSample._of_fields(**{k: (v.copy() if isinstance(v, np.ndarray) else v)
+                                   for k, v in fields.items()})
+    slow = DrmSample(**{k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in fields.items()})
+    assert repr(fast) == repr(slow)
+    for name in DrmSample._ARRAY_FIELDS:
+        assert not getattr(fast, name).flags.writeable
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        fast.drmsi = 0.0
+    np.testing.assert_array_equal(fast.vector(), slow.vector())
+    np.testing.assert_array_equal(fast.drm_radii, slow.drm_radii)
