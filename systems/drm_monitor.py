@@ -469,7 +469,6 @@ class HumanoidDrmEvaluator:
                 scale=p.scale, rtol=p.rtol)
         self._dims = p.nominal_dimensions()
         self._ball = None if self._dims is None else unit_ball_volume(self._dims)
-        # Per-sample constants.
         # The fixed dimensions and unit-ball volumes of DRM then RM, as lists
         # for Evaluate's loop (None: each sample's rank is its dimension).
         L2 = 2 * self.num_links
