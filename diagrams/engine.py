@@ -58,6 +58,21 @@ from typing import Any, Callable, Iterable, Iterator
 __all__ = ["Engine", "EngineError", "TaskResult", "default_worker_count", "task_error_text"]
 
 
+POLL_PERIOD_S = 0.2
+"""How often :meth:`Engine.map_unordered` calls its ``poll`` while it waits [s]."""
+
+
+def _completed(completed, count: int, poll: Callable[[], None] | None) -> Iterator:
+    """The first ``count`` futures of a distributed ``as_completed``, calling ``poll`` while waiting."""
+    for _ in range(count):
+        if poll is not None:
+            poll()
+            while not completed.has_ready():
+                time.sleep(POLL_PERIOD_S)
+                poll()
+        yield next(completed)
+
+
 class EngineError(RuntimeError):
     """The engine cannot start (no scheduler at the address, no worker joined)."""
 
@@ -305,8 +320,18 @@ class Engine:
 
     # ------------------------------------------------------------ running
     def map_unordered(self, function: Callable, payloads: Iterable, *,
-                      key_prefix: str = "vls-task") -> Iterator[TaskResult]:
-        """Yields a TaskResult for each payload as its task finishes (see the module doc)."""
+                      key_prefix: str = "vls-task",
+                      poll: Callable[[], None] | None = None) -> Iterator[TaskResult]:
+        """Yields a TaskResult for each payload as its task finishes (see the module doc).
+
+        poll: called about every ``POLL_PERIOD_S`` while no task has finished
+        (and once before each result), in the caller's thread; what it raises
+        ends the iteration (the pending tasks are cancelled). The programs
+        pass ``StopRequests.raise_if_requested``: a Ctrl-C whose
+        KeyboardInterrupt Python lost (raised while a garbage-collector
+        callback ran) still stops them within a poll period, not when the
+        next task ends.
+        """
         from distributed import as_completed
 
         client = self.client
@@ -321,7 +346,7 @@ class Engine:
             submitted_at[index] = time.perf_counter()
         pending = set(futures)
         try:
-            for future in as_completed(list(futures), loop=client.loop):
+            for future in _completed(as_completed(list(futures), loop=client.loop), len(futures), poll):
                 index = futures[future]
                 pending.discard(future)
                 try:

@@ -58,7 +58,7 @@ from pathlib import Path
 import numpy as np
 
 from diagrams.cli import (
-    INTERRUPTED_EXIT_STATUS, OneLineArgumentParser, exit_on_interrupt, quiet_drake_notices)
+    INTERRUPTED_EXIT_STATUS, OneLineArgumentParser, StopRequests, exit_on_interrupt, quiet_drake_notices)
 from diagrams.output import OutputError, prepare_output
 
 __all__ = ["main", "run_gain", "gain_statistics", "GAIN_SCENARIOS", "FIGURE_FILES"]
@@ -505,15 +505,16 @@ def _run_gain_task(payload: dict) -> dict:
     return run_gain(payload["name"], payload["duration_s"])
 
 
-def _run_all(names, duration_s: float, engine, runs: dict) -> None:
+def _run_all(names, duration_s: float, engine, runs: dict, poll) -> None:
     """Runs every scenario on the engine, filling ``runs`` as they finish.
 
     The engine's local worker processes ignore SIGINT: a Ctrl-C reaching the
     whole process group interrupts this process alone, which cancels what is
-    pending and closes the cluster (the workers end with it).
+    pending and closes the cluster (the workers end with it). poll: the
+    engine's stop check while it waits (StopRequests.raise_if_requested).
     """
     payloads = [{"name": name, "duration_s": duration_s} for name in names]
-    for result in engine.map_unordered(_run_gain_task, payloads, key_prefix="vls-gain"):
+    for result in engine.map_unordered(_run_gain_task, payloads, key_prefix="vls-gain", poll=poll):
         if result.error:
             raise RuntimeError(f"{result.payload['name']}: {result.error}")
         run = result.value
@@ -544,7 +545,10 @@ def main(argv=None) -> int:
         engine = Engine(scheduler=args.scheduler)
     wall0 = time.perf_counter()
     runs = {}
-    with output as stage:
+    # A Ctrl-C (or SIGTERM) raises KeyboardInterrupt at once, and is also
+    # recorded: one that Python loses (raised in a garbage-collector callback)
+    # is raised by the engine's poll instead (diagrams.cli.StopRequests).
+    with output as stage, StopRequests(interrupt_at_once=True) as stop:
         try:
             engine.start()
         except EngineError as e:
@@ -556,7 +560,7 @@ def main(argv=None) -> int:
                      else f"the Dask scheduler at {args.scheduler}")
             print(f"vls-gains: {', '.join(names)} for {args.duration:g} s each on {where}",
                   flush=True)
-            _run_all(names, args.duration, engine, runs)
+            _run_all(names, args.duration, engine, runs, poll=stop.raise_if_requested)
             interrupted = False
         except KeyboardInterrupt:
             engine.close(abort=True)  # end the workers now

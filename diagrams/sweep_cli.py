@@ -470,7 +470,8 @@ def _run(args, command: str, out: Path, spec: SweepSpec, resolved: dict, tasks: 
                 by_id = {t["run_id"]: t for t in pending}
                 payloads = [{"run_id": t["run_id"], "scenario_yaml": t["scenario_yaml"],
                              "duration_s": t["duration_s"]} for t in pending]
-                for result in (engine.map_unordered(run_task, payloads, key_prefix="vls-run")
+                for result in (engine.map_unordered(run_task, payloads, key_prefix="vls-run",
+                                                    poll=stop.raise_if_requested)
                                if pending else ()):
                     task = by_id[result.payload["run_id"]]
                     outcome = result.value if not result.error else error_row(result.error, drm=drm)

@@ -92,6 +92,47 @@ def test_stopping_the_iteration_cancels_what_is_pending(engine):
     assert time.perf_counter() - t0 < 6.0
 
 
+class _StopAfter:
+    """A poll that raises KeyboardInterrupt from its calls-th call on (a recorded, lost Ctrl-C)."""
+
+    def __init__(self, calls: int):
+        self.calls, self.count, self.times = calls, 0, []
+
+    def __call__(self):
+        self.count += 1
+        self.times.append(time.perf_counter())
+        if self.count >= self.calls:
+            raise KeyboardInterrupt
+
+
+def test_poll_runs_while_waiting_and_what_it_raises_ends_the_iteration(engine):
+    from diagrams.engine import POLL_PERIOD_S
+    # Each task sleeps 3 s: without the poll the first result would come
+    # after 3 s; the poll is called every POLL_PERIOD_S meanwhile, and its
+    # KeyboardInterrupt (the 4th call) ends the wait long before that.
+    poll = _StopAfter(4)
+    t0 = time.perf_counter()
+    with pytest.raises(KeyboardInterrupt):
+        list(engine.map_unordered(sleep_then_return, [3.0] * 6, poll=poll))
+    took = time.perf_counter() - t0
+    assert poll.count == 4
+    assert took < 1.5, took
+    gaps = [b - a for a, b in zip(poll.times, poll.times[1:])]
+    assert all(0.5 * POLL_PERIOD_S <= g < 5 * POLL_PERIOD_S for g in gaps), gaps
+    # The pending tasks were cancelled: a quick task runs once the two
+    # running 3 s tasks end (not after all six, 9 s).
+    quick = list(engine.map_unordered(square_with_pid, [6], poll=lambda: None))
+    assert quick[0].value["square"] == 36
+    assert time.perf_counter() - t0 < 6.5
+
+
+def test_a_poll_that_never_raises_changes_nothing(engine):
+    calls = []
+    results = list(engine.map_unordered(square_with_pid, range(5), poll=lambda: calls.append(1)))
+    assert sorted(r.value["square"] for r in results) == [0, 1, 4, 9, 16]
+    assert len(calls) >= 5  # at least once before each result
+
+
 def test_arguments_refused():
     with pytest.raises(ValueError, match="not both"):
         Engine(workers=2, scheduler="tcp://127.0.0.1:1")
