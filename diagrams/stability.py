@@ -300,7 +300,7 @@ def map_serial(function, payloads):
 
 
 def map_engine(function, payloads, *, workers: int | None = None,
-               scheduler: str | None = None, finished: list | None = None):
+               scheduler: str | None = None, finished: list | None = None, poll=None):
     """Applies function to each payload on the project's Dask engine, results in payload order.
 
     diagrams/engine.py: a LocalCluster of `workers` single-threaded processes,
@@ -308,13 +308,14 @@ def map_engine(function, payloads, *, workers: int | None = None,
     payload (diagrams do not pickle). A task that fails raises RuntimeError
     naming it (a stride map with a hole has no Jacobian). finished, if given,
     receives each value as its task ends (what an interrupted caller keeps).
+    poll: the engine's stop check while it waits (Engine.map_unordered).
     """
     from diagrams.engine import Engine
 
     payloads = list(payloads)
     results = [None] * len(payloads)
     with Engine(workers=workers if scheduler is None else None, scheduler=scheduler) as engine:
-        for result in engine.map_unordered(function, payloads, key_prefix="vls-stability"):
+        for result in engine.map_unordered(function, payloads, key_prefix="vls-stability", poll=poll):
             if result.error:
                 raise RuntimeError(f"stability task {result.index} failed: {result.error}")
             results[result.index] = result.value
@@ -788,12 +789,13 @@ def walker_clean_columns(scenario, *, section: str, warmup_strides: int, max_str
                          size: float, min_size: float, shrink: float, halving: bool,
                          workers: int, section_delay_s: float = 0.15,
                          event_value_m: float = 0.0, restart_lead_s: float = 0.03,
-                         mapper=None, finished: list | None = None, dimension: int = 39) -> dict:
+                         mapper=None, finished: list | None = None, dimension: int = 39,
+                         poll=None) -> dict:
     """A section's decision-clean columns over `workers` tasks; returns the merged output.
 
     mapper(function, payloads) -> outputs in order (default: map_engine);
     finished, if given, receives each task's output as the mapper returns it
-    (what an interrupted caller can still write).
+    (what an interrupted caller can still write); poll: map_engine's stop check.
     """
     from diagrams.scenario import dump_scenario
 
@@ -803,7 +805,7 @@ def walker_clean_columns(scenario, *, section: str, warmup_strides: int, max_str
                         event_value_m, restart_lead_s, c, size, min_size, shrink, halving)
              for c in chunks if c]
     if mapper is None:
-        outputs = map_engine(run_column_task, tasks, workers=workers, finished=finished)
+        outputs = map_engine(run_column_task, tasks, workers=workers, finished=finished, poll=poll)
     else:
         outputs = mapper(run_column_task, tasks)
     return merge_column_outputs(outputs)

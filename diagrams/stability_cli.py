@@ -51,7 +51,7 @@ from pathlib import Path
 
 import numpy as np
 
-from diagrams.cli import exit_on_interrupt
+from diagrams.cli import StopRequests, exit_on_interrupt
 
 
 class CliError(Exception):
@@ -177,13 +177,13 @@ def run(args) -> int:
         raise
 
 
-def _mapper(args, finished):
+def _mapper(args, finished, poll):
     if not args.scheduler:
         return None
     from diagrams.stability import map_engine
 
     def mapper(function, payloads):
-        return map_engine(function, payloads, scheduler=args.scheduler, finished=finished)
+        return map_engine(function, payloads, scheduler=args.scheduler, finished=finished, poll=poll)
     return mapper
 
 
@@ -228,14 +228,18 @@ def _run(args, scenario, output) -> int:
     wall0 = time.perf_counter()
     finished = []
     try:
-        if args.section == "event":
-            return _run_event(args, scenario, output, finished, wall0)
-        return _run_delay(args, scenario, output, finished, wall0)
+        # A Ctrl-C (or SIGTERM) raises KeyboardInterrupt at once, and is also
+        # recorded: one that Python loses (raised in a garbage-collector
+        # callback) is raised by the engine's poll instead.
+        with StopRequests(interrupt_at_once=True) as stop:
+            if args.section == "event":
+                return _run_event(args, scenario, output, finished, wall0, stop.raise_if_requested)
+            return _run_delay(args, scenario, output, finished, wall0, stop.raise_if_requested)
     except KeyboardInterrupt:
         return _interrupted(args, scenario, output, finished, wall0)
 
 
-def _clean_columns(args, scenario, finished) -> dict:
+def _clean_columns(args, scenario, finished, poll) -> dict:
     """The section's decision-clean columns (diagrams/stability.py), on the engine."""
     from diagrams.stability import walker_clean_columns
 
@@ -248,14 +252,14 @@ def _clean_columns(args, scenario, finished) -> dict:
         max_stride_s=args.max_stride, section_delay_s=args.section_delay,
         event_value_m=args.section_value, restart_lead_s=args.restart_lead,
         size=args.perturbation, min_size=args.min_perturbation, shrink=4.0,
-        halving=args.halving, workers=args.workers, mapper=_mapper(args, finished),
-        finished=finished)
+        halving=args.halving, workers=args.workers, mapper=_mapper(args, finished, poll),
+        finished=finished, poll=poll)
 
 
-def _run_event(args, scenario, output, finished, wall0) -> int:
+def _run_event(args, scenario, output, finished, wall0, poll) -> int:
     from diagrams.stability import event_section_estimate, multiplier_change
 
-    merged = _clean_columns(args, scenario, finished)
+    merged = _clean_columns(args, scenario, finished, poll)
     try:
         estimate = event_section_estimate(merged)
     except (ValueError, np.linalg.LinAlgError) as e:  # a failed run (NaN) in a column
@@ -348,10 +352,10 @@ def _run_event(args, scenario, output, finished, wall0) -> int:
     return 0
 
 
-def _run_delay(args, scenario, output, finished, wall0) -> int:
+def _run_delay(args, scenario, output, finished, wall0, poll) -> int:
     from diagrams.stability import delay_section_estimate, multiplier_change
 
-    merged = _clean_columns(args, scenario, finished)
+    merged = _clean_columns(args, scenario, finished, poll)
     z_star, p_star = np.asarray(merged["z_star"]), np.asarray(merged["p_star"])
     records = merged["records"]
     result = _common(args, scenario)
