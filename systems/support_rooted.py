@@ -237,7 +237,7 @@ class SupportRootedChain:
             self._context(),
             JacobianWrtVariable.kV, frame,
             np.asarray(p_FoFp, dtype=float).reshape(3, 1), world, world)
-        return J[index] @ self.T
+        return J.take(index, axis=0) @ self.T      # take: cheaper than J[index]
 
     def actuation_from_chain(self, tau_chain) -> np.ndarray:
         """Chain torques -> the humanoid's actuation vector.
@@ -253,7 +253,7 @@ class SupportRootedChain:
                              f"({len(self.coordinate_names)},), got "
                              f"{tau_chain.shape}")
         joints = tau_chain[1:] if self.toe_pivot else tau_chain
-        return joints[self._actuator_columns]
+        return joints.take(self._actuator_columns)  # take: cheaper than joints[columns]
 
 
 class SupportRootedDynamics:
@@ -396,7 +396,7 @@ class SupportRootedDynamics:
             self._p_FootToe, world, world)
         A = J_toe[_CONSTRAINT_ROW_SLICE]         # pitch, x, z
         A_b_inv = lapack_kernels.inv(A[:, self._base_index])
-        A_j = A[:, v_index]
+        A_j = A.take(v_index, axis=1)             # take: cheaper than [:, v_index]
         T = T0.copy()
         T[base_block] = -A_b_inv @ A_j
         if toe_pivot:
