@@ -186,9 +186,9 @@ class GravityCompensation:
 class HeadSpeedDampingConfig:
     """A horizontal damper at the camera point about a reference walking speed (HeadSpeedDamping)."""
 
-    # Apply the damper (augmented mode only). Exploratory: no shipped
-    # scenario uses it (docs/lift_walker.md, "Ordering the waist by Kz on
-    # the centred walker").
+    # Apply the damper (augmented mode only). Used by the exploratory
+    # scenario bent_knee_damped (docs/lift_walker.md, "Ordering the waist by
+    # Kz on the centred walker").
     enabled: bool = False
     # Damping b of the horizontal force F_x = -b (v_Cx - v_ref) at the
     # camera point [N s/m], >= 0.
