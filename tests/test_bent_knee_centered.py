@@ -66,3 +66,25 @@ def test_the_speed_gain_carries_a_ten_percent_longer_path():
     assert unregulated.summary["fell"]
     assert unregulated.summary["fell_at_s"] < 4.0
     assert max(unregulated.summary["step_lengths_m"]) > 0.7
+
+
+@pytest.mark.slow
+def test_the_swing_knee_rules_under_the_planner_are_inert():
+    # With the swing-leg planner on (no lift-off delay) and extend_when_loaded, the swing
+    # knee's target is always written last by one of those two (the planner while the
+    # swing foot is unloaded, extend_when_loaded while it is loaded): swing_extend,
+    # extend_at_mid_swing and their values change nothing, bit for bit (docs/lift_walker.md,
+    # "Parts and values of the centred walker": lw07, the same over 30 s).
+    centered = simulate_walk(load_scenario("bent_knee_centered"), 2.5)
+    changed = simulate_walk(load_scenario_from_string(
+        "base: bent_knee_centered\n"
+        "controller: {knee_pd: {swing_extend: false, extend_at_mid_swing: false,"
+        " swing_flexion_rad: 0.3, swing_duration_s: 0.2, extend_ahead_m: 0.0}}\n"), 2.5)
+    assert len(centered.summary["step_lengths_m"]) >= 2
+    for name in ("t", "state", "net_actuation", "pd_desired_state", "gait_vector"):
+        np.testing.assert_array_equal(np.asarray(centered.data[name]), np.asarray(changed.data[name]))
+    # The rule that does write it: without extend_when_loaded the walk differs.
+    loaded_rule_off = simulate_walk(load_scenario_from_string(
+        "base: bent_knee_centered\ncontroller: {knee_pd: {extend_when_loaded: false}}\n"), 2.5)
+    assert not np.array_equal(np.asarray(centered.data["state"]),
+                              np.asarray(loaded_rule_off.data["state"]))
