@@ -2,15 +2,19 @@
 monitor sampling every 3 ms against the same walk without it, in one run.
 
     python benchmarks/bench_monitor.py [--scenario default] [--duration 3] [--evaluations 300]
+                                       [--repeats 2] [--chunk 0.25]
 
-Prints (and with --json PATH writes), from the fastest of ``--repeats``
-alternating runs of each kind, the wall time per monitor evaluation
-(support-rooted chain + DRM/RM of every intermediate point + ellipsoid
-frames), split into its parts, and the real-time factor of the walking
-diagram without and with the monitor, with the ratio of their wall times
-and of their CPU times (process time: less moved by other processes on a
-shared machine). Targets: issue 5, the monitor no more than doubles the
-walk's cost; issue 12, wall(with) / wall(without) <= 1.35.
+Prints (and with --json PATH writes) the wall time per monitor evaluation
+(support-rooted chain + DRM/RM of every intermediate point), split into its
+parts, and the real-time factor of the walking diagram without and with the
+monitor, with the ratio of their wall times and of their CPU times (process
+time: less moved by other processes on a shared machine). The two walks
+advance in interleaved turns of ``--chunk`` simulated seconds (the order
+alternating from turn to turn; bench_walk.py's way), so that the shared
+machine's drift, which moves one walk's time by tens of per cent within a
+minute, hits both alike; ``--repeats`` such pairs, each ratio printed, the
+median counts. Targets: issue 5, the monitor no more than doubles the walk's
+cost; issue 12, wall(with) / wall(without) <= 1.35.
 """
 
 import argparse
@@ -21,7 +25,8 @@ import time
 import numpy as np
 
 
-def _walk(scenario, duration_s: float, monitor: bool):
+def _walking_simulator(scenario, monitor: bool):
+    """(simulator, handles, root context) of the scenario's walking diagram, initialized."""
     from pydrake.systems.analysis import Simulator
 
     from diagrams.walking import build_walking_diagram
@@ -32,10 +37,28 @@ def _walk(scenario, duration_s: float, monitor: bool):
     root = simulator.get_mutable_context()
     handles.set_initial_state(root)
     simulator.Initialize()
-    start, start_cpu = time.perf_counter(), time.process_time()
-    simulator.AdvanceTo(duration_s)
-    wall, cpu = time.perf_counter() - start, time.process_time() - start_cpu
-    return wall, cpu, handles, root
+    return simulator, handles, root
+
+
+def _interleaved_pair(scenario_name: str, duration_s: float, chunk_s: float):
+    """(without, with) _TimedSimulator of one pair of walks advanced in alternating turns, and
+    the with-monitor walk's (handles, root)."""
+    from bench_walk import _TimedSimulator
+
+    from diagrams.scenario import load_scenario
+
+    without = _TimedSimulator("without", _walking_simulator(load_scenario(scenario_name), False)[0])
+    simulator, handles, root = _walking_simulator(load_scenario(scenario_name), True)
+    with_monitor = _TimedSimulator("with", simulator)
+    order = [without, with_monitor]
+    k = 0
+    while without.time() < duration_s - 1e-12:
+        target = min((k + 1) * chunk_s, duration_s)
+        for timed in order:
+            timed.advance_to(target)
+        order.reverse()
+        k += 1
+    return without, with_monitor, handles, root
 
 
 def main(argv=None) -> int:
@@ -44,24 +67,26 @@ def main(argv=None) -> int:
     parser.add_argument("--duration", type=float, default=3.0, help="simulated seconds per walk")
     parser.add_argument("--evaluations", type=int, default=300, help="monitor evaluations timed")
     parser.add_argument("--repeats", type=int, default=2,
-                        help="walks of each kind, alternating; the fastest of each counts (default 2)")
+                        help="interleaved pairs of walks; each ratio printed, the median counts (default 2)")
+    parser.add_argument("--chunk", type=float, default=0.25,
+                        help="simulated seconds per turn of the interleaved walks (default 0.25)")
     parser.add_argument("--json", default=None, help="also write the numbers to this JSON file")
     args = parser.parse_args(argv)
 
-    from diagrams.scenario import load_scenario
-
-    # Walks: without and with the monitor (same scenario, same duration),
-    # alternating; the machine may be shared, so the fastest of each counts.
-    walls_without, walls_with, cpus_without, cpus_with = [], [], [], []
-    for _ in range(max(1, args.repeats)):
-        wall, cpu, _, _ = _walk(load_scenario(args.scenario), args.duration, monitor=False)
-        walls_without.append(wall)
-        cpus_without.append(cpu)
-        wall, cpu, handles, root = _walk(load_scenario(args.scenario), args.duration, monitor=True)
-        walls_with.append(wall)
-        cpus_with.append(cpu)
-    wall_without, wall_with = min(walls_without), min(walls_with)
-    cpu_without, cpu_with = min(cpus_without), min(cpus_with)
+    if args.chunk <= 0:
+        parser.error("--chunk must be positive")
+    # Walks: without and with the monitor (same scenario, same duration), in
+    # interleaved turns; each pair's ratio, the median counts.
+    pairs = [_interleaved_pair(args.scenario, args.duration, args.chunk)
+             for _ in range(max(1, args.repeats))]
+    walls_without = [p[0].wall for p in pairs]
+    walls_with = [p[1].wall for p in pairs]
+    cpus_without = [p[0].cpu for p in pairs]
+    cpus_with = [p[1].cpu for p in pairs]
+    wall_ratios = [w / wo for w, wo in zip(walls_with, walls_without)]
+    cpu_ratios = [c / co for c, co in zip(cpus_with, cpus_without)]
+    wall_without, wall_with = float(np.median(walls_without)), float(np.median(walls_with))
+    handles, root = pairs[-1][2], pairs[-1][3]
     monitor = handles.extras["drm_monitor"]
     samples = int(round(args.duration / monitor.params.period_s)) + 1
 
@@ -105,10 +130,12 @@ def main(argv=None) -> int:
         "wall_with_monitor_s": wall_with,
         "realtime_factor_without": args.duration / wall_without,
         "realtime_factor_with": args.duration / wall_with,
-        "cost_ratio_with_over_without": wall_with / wall_without,
+        "cost_ratios_with_over_without": wall_ratios,
+        "cost_ratio_with_over_without": float(np.median(wall_ratios)),
         "cpus_without_monitor_s": cpus_without,
         "cpus_with_monitor_s": cpus_with,
-        "cpu_ratio_with_over_without": cpu_with / cpu_without,
+        "cpu_ratios_with_over_without": cpu_ratios,
+        "cpu_ratio_with_over_without": float(np.median(cpu_ratios)),
         "monitor_evaluation_ms": 1e3 * (per_eval - per_set),
         "support_rooted_chain_ms": 1e3 * (per_chain - per_set),
         "chain_plus_jacobians_ms": 1e3 * (per_matrices - per_set),
@@ -118,8 +145,10 @@ def main(argv=None) -> int:
     print(f"  without monitor: wall {wall_without:6.2f} s  real-time factor {result['realtime_factor_without']:.3f}")
     print(f"  with monitor   : wall {wall_with:6.2f} s  real-time factor {result['realtime_factor_with']:.3f}"
           f"  (every {1e3 * monitor.params.period_s:g} ms, {samples} samples)")
-    print(f"  cost ratio with / without: {result['cost_ratio_with_over_without']:.2f} (issue 12 target <= 1.35); "
-          f"CPU time {cpu_with:.2f} s / {cpu_without:.2f} s = {result['cpu_ratio_with_over_without']:.2f}")
+    print(f"  cost ratio with / without: {result['cost_ratio_with_over_without']:.2f} median of "
+          f"{', '.join(f'{r:.2f}' for r in wall_ratios)} (issue 12 target <= 1.35); CPU time "
+          f"{result['cpu_ratio_with_over_without']:.2f} ({', '.join(f'{r:.2f}' for r in cpu_ratios)}); "
+          f"interleaved in turns of {args.chunk:g} s")
     print(f"monitor evaluation: {result['monitor_evaluation_ms']:.3f} ms "
           f"(support-rooted chain {result['support_rooted_chain_ms']:.3f} ms, "
           f"chain + Jacobians {result['chain_plus_jacobians_ms']:.3f} ms, "
