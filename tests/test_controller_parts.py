@@ -55,6 +55,15 @@ def _stance(plant, humanoid, *, pitch=0.05, pitch_rate=0.0):
     return context
 
 
+def _flat_soles_leaning(plant, humanoid):
+    """Both soles flat (as the welded reference model has them), the body leaning 0.1 rad forward."""
+    context = _stance(plant, humanoid, pitch=0.1)
+    for name, angle in (("left_hip", 0.0), ("left_knee", 0.0), ("left_ankle", -0.1),
+                        ("right_ankle", -0.1)):
+        plant.GetJointByName(name).set_angle(context, angle)
+    return context
+
+
 def _tick(model, context, *, t=0.2, t1=0.0, swing_load=0.0, swing_contact=None,
           support_load=600.0, toe_pivot=False, swing_start_x=0.0):
     plant, humanoid, _, dynamics = model
@@ -76,11 +85,7 @@ def _row(plant, name):
 
 def test_gravity_compensation_is_the_welded_models_gravity_without_the_swing_leg(model):
     plant, humanoid, layout, _ = model
-    # Both soles flat for the welded reference, the body leaning 0.1 rad forward.
-    context = _stance(plant, humanoid, pitch=0.1)
-    for name, angle in (("left_hip", 0.0), ("left_knee", 0.0), ("left_ankle", -0.1),
-                        ("right_ankle", -0.1)):
-        plant.GetJointByName(name).set_angle(context, angle)
+    context = _flat_soles_leaning(plant, humanoid)
     tick = _tick(model, context)
     part = GravityCompensation(GravityCompensationConfig(enabled=True, fraction=0.5), layout)
     u = np.zeros(plant.num_actuators())
@@ -204,11 +209,7 @@ def test_support_knee_spring_acts_on_the_support_knee_only(model):
 
 def test_head_speed_damping_is_a_horizontal_force_at_the_camera_through_the_welded_jacobian(model):
     plant, humanoid, layout, _ = model
-    # Both soles flat for the welded reference, the body leaning forward.
-    context = _stance(plant, humanoid, pitch=0.1)
-    for name, angle in (("left_hip", 0.0), ("left_knee", 0.0), ("left_ankle", -0.1),
-                        ("right_ankle", -0.1)):
-        plant.GetJointByName(name).set_angle(context, angle)
+    context = _flat_soles_leaning(plant, humanoid)
     # The whole robot translating forward at 0.9 m/s and pitching at 0.5 rad/s.
     plant.GetJointByName("base_x").set_translation_rate(context, 0.9)
     plant.GetJointByName("base_pitch").set_angular_rate(context, 0.5)

@@ -22,19 +22,18 @@ def test_products_equal_the_public_methods_bit_for_bit(seed):
     rng = np.random.default_rng(seed)
     X_AB, X_BC = _random_transform(rng), _random_transform(rng)
     p_BQ = rng.standard_normal(3)
-    X_AC = transforms.transform(X_AB, X_BC)
-    assert isinstance(X_AC, RigidTransform)
-    np.testing.assert_array_equal(X_AC.GetAsMatrix34(), X_AB.multiply(X_BC).GetAsMatrix34())
-    p_AQ = transforms.transform(X_AB, p_BQ)
-    assert p_AQ.shape == (3,)
-    np.testing.assert_array_equal(p_AQ, X_AB.multiply(p_BQ))
-    R_AB, R_BC = X_AB.rotation(), X_BC.rotation()
-    R_AC = transforms.rotate(R_AB, R_BC)
-    assert isinstance(R_AC, RotationMatrix)
-    np.testing.assert_array_equal(R_AC.matrix(), R_AB.multiply(R_BC).matrix())
-    v_A = transforms.rotate(R_AB, p_BQ)
-    assert v_A.shape == (3,)
-    np.testing.assert_array_equal(v_A, R_AB.multiply(p_BQ))
+    # (the module's product, the public method, A, B, the frame product's type, its matrix)
+    cases = ((transforms.transform, RigidTransform.multiply, X_AB, X_BC, RigidTransform,
+              RigidTransform.GetAsMatrix34),
+             (transforms.rotate, RotationMatrix.multiply, X_AB.rotation(), X_BC.rotation(),
+              RotationMatrix, RotationMatrix.matrix))
+    for product, public, A, B, kind, as_matrix in cases:
+        AB = product(A, B)
+        assert isinstance(AB, kind)
+        np.testing.assert_array_equal(as_matrix(AB), as_matrix(public(A, B)))
+        vector = product(A, p_BQ)
+        assert vector.shape == (3,)
+        np.testing.assert_array_equal(vector, public(A, p_BQ))
 
 
 def test_a_product_is_the_composition_of_the_two_frames():
