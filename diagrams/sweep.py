@@ -44,6 +44,7 @@ import numpy as np
 
 __all__ = [
     "KeyError_", "SweepError", "ResolvedKey", "SweepSpec", "resolve_key", "resolve_keys", "parse_value",
+    "alone_values",
     "apply_override", "scenario_for_run", "run_task", "OUTCOME_COLUMNS", "DRM_COLUMNS",
     "row_from_walk", "error_row", "step_length_alternation",
 ]
@@ -246,6 +247,51 @@ def parse_value(resolved: ResolvedKey, text: str):
         raise SweepError(f"key '{resolved.key}': '{text}' is not {kind}") from None
 
 
+_RELATIVE = re.compile(r"^(?:\+-|±)\s*([0-9]*\.?[0-9]+)\s*%$")
+
+
+def alone_values(resolved: ResolvedKey, text: str) -> list:
+    """The values of ``--alone KEY=TEXT``: ``V1,V2,...`` or ``+-P%`` (also ``±P%``) of the base value.
+
+    ``+-10%`` is [base x 0.9, base x 1.1] (rounded to 10 significant digits,
+    so 0.2 x 1.1 is 0.22; an integer key rounded to the nearest integer). A
+    value equal to the base's is refused (it is the centre, run 0), as are a
+    repeated value, a percentage of a key that is not a number, of a zero base
+    value, or outside (0, 100).
+    """
+    raw = text.strip()
+    match = _RELATIVE.match(raw)
+    key, base = resolved.key, resolved.base_value
+    if match:
+        percent = float(match.group(1))
+        if resolved.value_type not in (float, int):
+            raise SweepError(f"--alone '{key}={text}': key '{key}' is a "
+                             f"{resolved.value_type.__name__}; give its values, not a percentage")
+        if base is None or base == 0:
+            raise SweepError(f"--alone '{key}={text}': the base value of '{key}' is "
+                             f"{base}, a percentage of it is no change; give values")
+        if not 0.0 < percent < 100.0:
+            raise SweepError(f"--alone '{key}={text}': the percentage must be in (0, 100)")
+        values = [base * (1.0 - percent / 100.0), base * (1.0 + percent / 100.0)]
+        if resolved.value_type is int:
+            values = [int(round(v)) for v in values]
+        else:
+            values = [float(f"{v:.10g}") for v in values]
+    else:
+        items = raw.split(",")
+        if not raw or any(not v.strip() for v in items):
+            raise SweepError(f"--alone '{key}={text}': expected KEY=V1,V2,... (no empty value) "
+                             f"or KEY=+-P%")
+        values = [parse_value(resolved, v) for v in items]
+    if len(set(map(repr, values))) != len(values):
+        raise SweepError(f"--alone '{key}={text}': a value is repeated")
+    for value in values:
+        if base is not None and repr(value) == repr(base):
+            raise SweepError(f"--alone '{key}={text}': {value!r} is the base value (the centre, "
+                             f"run 0, has it)")
+    return values
+
+
 def apply_override(scenario, resolved: ResolvedKey, value) -> None:
     """Sets the key's value in ``scenario`` (in place), adding list elements as needed.
 
@@ -288,6 +334,12 @@ class SweepSpec:
     samples drawn with ``numpy.random.default_rng(seed)`` (uniform in
     [lo, hi], integers inclusive), one per run, for the whole grid: with both
     a grid and random keys every grid point gets its own ``samples`` draws.
+
+    ``alone`` ((key, [values]), ...) is the other kind of sweep, one key at a
+    time: the base point itself (run 0, the centre), then each value of each
+    key with only that key changed from the base (and the fixed keys). It is
+    how a walker's region is checked along each of its values (each value
+    +-10 % alone still walks, say); it excludes ``grid`` and ``random``.
     """
 
     base: str
@@ -298,17 +350,19 @@ class SweepSpec:
     samples: int = 0
     seed: int = 0
     study: str = ""
+    alone: list = field(default_factory=list)
 
     def swept_keys(self) -> list[str]:
-        """The keys that vary, in column order: grid keys, then random keys."""
-        return [k for k, _ in self.grid] + [k for k, _ in self.random]
+        """The keys that vary, in column order: grid keys, random keys, then the keys varied alone."""
+        return [k for k, _ in self.grid] + [k for k, _ in self.random] + [k for k, _ in self.alone]
 
     def to_json(self) -> dict:
         return {"base": self.base, "duration_s": self.duration_s, "study": self.study,
                 "set": [[k, v] for k, v in self.sets],
                 "grid": [[k, list(v)] for k, v in self.grid],
                 "random": [[k, list(v)] for k, v in self.random],
-                "samples": self.samples, "seed": self.seed}
+                "samples": self.samples, "seed": self.seed,
+                "alone": [[k, list(v)] for k, v in self.alone]}
 
     @classmethod
     def from_json(cls, data: dict) -> "SweepSpec":
@@ -316,11 +370,25 @@ class SweepSpec:
                    sets=[(k, v) for k, v in data["set"]],
                    grid=[(k, list(v)) for k, v in data["grid"]],
                    random=[(k, tuple(v)) for k, v in data["random"]],
-                   samples=data["samples"], seed=data["seed"])
+                   samples=data["samples"], seed=data["seed"],
+                   alone=[(k, list(v)) for k, v in data.get("alone", [])])
 
     def runs(self) -> list[dict]:
-        """[{"run_id": i, "overrides": {key: value, ...}}, ...]: sets, then grid, then random."""
+        """[{"run_id": i, "overrides": {key: value, ...}}, ...]: sets, then grid, then random.
+
+        With ``alone`` keys: the centre (the fixed keys only), then one run
+        per value of each key in the order given, the key's value added to the
+        fixed keys (``overrides`` holds only what the run changes).
+        """
         fixed = {k: v for k, v in self.sets}
+        if self.alone:
+            if self.grid or self.random:
+                raise SweepError("keys varied alone exclude --grid and --random")
+            runs = [{"run_id": 0, "overrides": dict(fixed)}]
+            for key, values in self.alone:
+                for value in values:
+                    runs.append({"run_id": len(runs), "overrides": {**fixed, key: value}})
+            return runs
         grid_points = [dict()]
         for key, values in self.grid:
             grid_points = [{**point, key: v} for point in grid_points for v in values]

@@ -4,6 +4,8 @@
               [--random KEY=LO:HI]... [--samples N] [--seed S] [--study NAME]
               --duration S --out DIR [--workers N | --scheduler ADDRESS]
               [--resume] [--force] [--quiet]
+    vls-sweep --base SCENARIO [--set KEY=VALUE]... --alone KEY=V1,V2,...|KEY=+-P% ...
+              --duration S --out DIR [...]
 
 KEY is a dotted scenario key, a list element by index: ``controller.kp[2]``,
 ``pose_sensor.sample_period_s``, ``ground_friction`` (diagrams/sweep.py).
@@ -15,6 +17,11 @@ spec with one of the studies of diagrams/studies.py (``gains``,
 ``feedforward``, ``camera``, ``push``, ``terrain``, ``payload``): ``--grid``
 or ``--random`` of a key the study sweeps replaces that axis (a coarser grid,
 say), ``--set`` of a key it fixes replaces that value, other keys add to it.
+``--alone`` is the one-key-at-a-time sweep that checks a walker's region
+along each of its values: run 0 is the base itself (the centre), then each
+value of each ``--alone`` key with only that key changed; ``KEY=+-10%``
+gives the base's value x 0.9 and x 1.1 (it excludes ``--grid``, ``--random``
+and ``--study``; ``--set`` keys apply to every run, the centre too).
 Every key and value, and every run's scenario (diagrams/scenario.py's
 validation), is checked before any run starts: a bad one is one ``error:``
 line naming it, exit status 2, nothing written.
@@ -28,8 +35,9 @@ its own diagram and walks it (diagrams/simulate.py, the walk of vls-walk).
 Output in DIR (a folder this program marks as its own; docs/sweep.md):
 
 - ``runs.parquet``: one row per run: ``run_id``, ``overrides`` (JSON text of
-  the run's --set, --grid and --random values), one column per swept key
-  named by the key, then ``fell``, ``fell_at_s``, ``fall_reason``,
+  the run's --set, --grid, --random and --alone values), one column per
+  swept key named by the key (a key varied alone holds the base's value in
+  the runs that leave it alone), then ``fell``, ``fell_at_s``, ``fall_reason``,
   ``survival_s`` (the fall's time, or the simulated time when it did not
   fall), ``steps``, ``mean_step_length_m``, ``mean_speed_kmh``,
   ``cycle_fraction``, ``cycle_subsequence_fraction``,
@@ -48,7 +56,10 @@ Output in DIR (a folder this program marks as its own; docs/sweep.md):
   survival time, steps, step length and speed over the two values (the last
   three where it walks), the base scenario's point (or the study's own)
   marked; for one grid key, each outcome against it; for random keys, each
-  outcome against each key; and ``table.md``, the runs as a table.
+  outcome against each key; for keys varied alone, each outcome against each
+  key's values, the centre among them (``outcomes_alone.png``); and
+  ``table.md``, the runs as a table (for keys varied alone, first the region
+  along each key: how far each side of the base it walks).
 
 A run that raises is a row with its ``error``, never the end of the sweep.
 Each finished run is on disk at once, so ``--resume`` (same spec, or no spec
@@ -75,7 +86,7 @@ from pathlib import Path
 from diagrams.cli import StopRequests
 from diagrams.diagram_cli import OneLineArgumentParser
 from diagrams.sweep import (
-    DRM_COLUMNS, OUTCOME_COLUMNS, SweepError, SweepSpec, overrides_json, parse_value,
+    DRM_COLUMNS, OUTCOME_COLUMNS, SweepError, SweepSpec, alone_values, overrides_json, parse_value,
     resolve_key, resolve_keys, scenario_for_run)
 
 __all__ = ["main", "build_spec", "read_rows", "SWEEP_FILE", "RUNS_FILE", "JOURNAL_FILE"]
@@ -98,6 +109,9 @@ def _parser() -> OneLineArgumentParser:
                    help="a grid axis (repeatable; the axes form a full grid)")
     p.add_argument("--random", action="append", default=[], metavar="KEY=LO:HI",
                    help="a key drawn uniformly in [LO, HI] (repeatable)")
+    p.add_argument("--alone", action="append", default=[], metavar="KEY=V1,V2,...|KEY=+-P%",
+                   help="vary this key alone from the base (repeatable; +-10%% = the base's "
+                        "value x 0.9 and x 1.1); excludes --grid, --random and --study")
     p.add_argument("--samples", type=int, default=None, help="random draws (with --random)")
     p.add_argument("--seed", type=int, default=None, help="seed of the random draws (default 0)")
     p.add_argument("--study", default=None, help="a named study that fills the spec (docs/sweep.md)")
@@ -138,7 +152,11 @@ def build_spec(args, base_scenario) -> tuple[SweepSpec, dict]:
     # Every key of the command, checked together (keys may add list
     # elements that other keys address: pushes[0] and pushes[1]).
     keys = [k for k, _ in sets + grid]
-    for option, texts in (("--grid", args.grid), ("--random", args.random), ("--set", args.set)):
+    if args.alone and (args.grid or args.random or args.study):
+        raise SweepError("--alone varies each key alone from the base: it cannot be combined "
+                         "with --grid, --random or --study")
+    for option, texts in (("--grid", args.grid), ("--random", args.random), ("--set", args.set),
+                          ("--alone", args.alone)):
         keys += [_split_assignment(text, option)[0] for text in texts]
     resolved = resolve_keys(keys, base_scenario)
 
@@ -169,6 +187,10 @@ def build_spec(args, base_scenario) -> tuple[SweepSpec, dict]:
         if not lo < hi:
             raise SweepError(f"--random '{text}': LO must be below HI")
         user_random.append((key, (lo, hi)))
+    user_alone = []
+    for text in args.alone:
+        key, values_text = _split_assignment(text, "--alone")
+        user_alone.append((key, alone_values(resolve(key), values_text)))
     for text in args.set:
         key, value_text = _split_assignment(text, "--set")
         user_sets.append((key, parse_value(resolve(key), value_text)))
@@ -188,7 +210,8 @@ def build_spec(args, base_scenario) -> tuple[SweepSpec, dict]:
     sets = [(k, v) for k, v in sets if k not in user_set_keys and k not in user_axis_keys] + user_sets
 
     seen = {}
-    for option, items in (("--set", sets), ("--grid", grid), ("--random", user_random)):
+    for option, items in (("--set", sets), ("--grid", grid), ("--random", user_random),
+                          ("--alone", user_alone)):
         for key, _ in items:
             if key in seen:
                 raise SweepError(f"key '{key}' is given twice ({seen[key]} and {option})")
@@ -202,8 +225,8 @@ def build_spec(args, base_scenario) -> tuple[SweepSpec, dict]:
         raise SweepError("--samples needs a --random key")
     if args.seed is not None and not user_random:
         raise SweepError("--seed needs a --random key")
-    if not grid and not user_random:
-        raise SweepError("nothing to sweep: give --grid, --random or --study")
+    if not grid and not user_random and not user_alone:
+        raise SweepError("nothing to sweep: give --grid, --random, --alone or --study")
     if args.duration is None:
         raise SweepError("--duration is required")
     if not (math.isfinite(args.duration) and args.duration > 0):
@@ -211,12 +234,12 @@ def build_spec(args, base_scenario) -> tuple[SweepSpec, dict]:
     spec = SweepSpec(base=args.base, duration_s=float(args.duration), sets=sets, grid=grid,
                      random=user_random, samples=args.samples or 0,
                      seed=args.seed if args.seed is not None else 0,
-                     study=args.study or "")
+                     study=args.study or "", alone=user_alone)
     return spec, resolved
 
 
 def _has_spec_arguments(args) -> bool:
-    return any([args.base, args.set, args.grid, args.random, args.samples is not None,
+    return any([args.base, args.set, args.grid, args.random, args.alone, args.samples is not None,
                 args.seed is not None, args.study, args.duration is not None])
 
 
@@ -377,10 +400,11 @@ def _prepare(args):
     return out, spec, resolved, tasks, bool(drm), stored
 
 
-def _row_for(task: dict, spec: SweepSpec, outcome: dict) -> dict:
+def _row_for(task: dict, spec: SweepSpec, resolved: dict, outcome: dict) -> dict:
     row = {"run_id": task["run_id"], "overrides": overrides_json(task["overrides"])}
     for key in spec.swept_keys():
-        row[key] = task["overrides"][key]
+        # A key varied alone holds the base's value in the runs that leave it alone.
+        row[key] = task["overrides"].get(key, resolved[key].base_value)
     row.update(outcome)
     row["run_id"] = task["run_id"]
     return row
@@ -477,7 +501,7 @@ def _run(args, command: str, out: Path, spec: SweepSpec, resolved: dict, tasks: 
                     outcome = result.value if not result.error else error_row(result.error, drm=drm)
                     if not result.error:
                         outcome = {k: v for k, v in outcome.items() if k != "run_id"}
-                    row = _row_for(task, spec, outcome)
+                    row = _row_for(task, spec, resolved, outcome)
                     rows[task["run_id"]] = row
                     journal.write(json.dumps(row) + "\n")
                     journal.flush()

@@ -14,6 +14,10 @@
 - One grid key: each outcome against it (``outcomes.png``).
 - Random keys (or more than two grid keys): each outcome against each key,
   one panel per pair, runs that fell in red (``outcomes_vs_keys.png``).
+- Keys varied alone (``--alone``): each outcome against each number key's
+  change from its base value in per cent, one line per key through the
+  base's run at 0 %, falls as red crosses (``outcomes_alone.png``); ``table.md`` starts with the region along each
+  key: how far each side of the base's value every run walked.
 - ``table.md``: every run (its swept values, whether it fell, survival,
   steps, step length, speed, error), and for two grid keys the survival time
   as a matrix and the edges: for each row, how far along the columns, on
@@ -32,7 +36,7 @@ import numpy as np
 
 from diagrams.studies import STUDIES, axis_for
 
-__all__ = ["write_figures", "walk_edges", "FIGURE_NAMES"]
+__all__ = ["write_figures", "walk_edges", "alone_region", "FIGURE_NAMES"]
 
 # Heat maps: (column, file, title, number format, only where it walks).
 HEAT_MAPS = (
@@ -45,7 +49,8 @@ SCATTER_OUTCOMES = (
     ("survival_s", "survival [s]"), ("steps", "steps"), ("mean_step_length_m", "step [m]"),
     ("mean_speed_kmh", "speed [km/h]"), ("neck_limit_cycle_rms_m", "neck cycle RMS [m]"),
     ("mean_waist_height_m", "waist height [m]"))
-FIGURE_NAMES = tuple(name for _, name, _, _, _ in HEAT_MAPS) + ("outcomes.png", "outcomes_vs_keys.png")
+FIGURE_NAMES = tuple(name for _, name, _, _, _ in HEAT_MAPS) + (
+    "outcomes.png", "outcomes_vs_keys.png", "outcomes_alone.png")
 
 
 def _number(value) -> float:
@@ -233,6 +238,144 @@ def _outcome_panels(out: Path, spec, rows: list[dict], keys: list[str], name: st
     return name
 
 
+def _alone_runs(spec, rows: list[dict]) -> tuple[dict | None, dict]:
+    """The centre's row (run 0) and {key: [rows that vary it alone, in the spec's order]}."""
+    centre = next((r for r in rows if r["run_id"] == 0), None)
+    by_key, run_id = {}, 1
+    by_id = {r["run_id"]: r for r in rows}
+    for key, values in spec.alone:
+        by_key[key] = [by_id[i] for i in range(run_id, run_id + len(values)) if i in by_id]
+        run_id += len(values)
+    return centre, by_key
+
+
+def _alone_panels(out: Path, spec, resolved: dict, rows: list[dict], name: str) -> str:
+    """Each outcome against the change of each number key from its base value [%], one line per key.
+
+    The centre (run 0) is every line's point at 0 %; runs that fell are red
+    crosses; keys that are not numbers (or have a zero base value) are in
+    table.md only.
+    """
+    import matplotlib.pyplot as plt
+
+    centre, by_key = _alone_runs(spec, rows)
+    fig, axes = plt.subplots(2, 3, squeeze=False, figsize=(13.0, 6.4))
+    axes = axes.ravel()
+    drawn = 0
+    for key, _ in spec.alone:
+        base = resolved[key].base_value
+        if base is None or isinstance(base, (bool, str)) or base == 0:
+            continue
+        runs = [r for r in [centre, *by_key[key]] if r is not None and not r.get("error")]
+        if not runs:
+            continue
+        change = np.array([100.0 * (float(r[key]) - base) / abs(base) for r in runs])
+        fell = np.array([bool(r.get("fell")) for r in runs], dtype=bool)
+        order = np.argsort(change, kind="stable")
+        color = f"C{drawn % 10}"
+        style = "-" if drawn < 10 else "--" if drawn < 20 else ":"
+        for ax, (column, label) in zip(axes, SCATTER_OUTCOMES):
+            y = np.array([_number(r.get(column)) for r in runs])
+            ax.plot(change[order], y[order], style, marker="o", ms=3, color=color, lw=1.0,
+                    label=key if column == SCATTER_OUTCOMES[0][0] else None)
+            ax.plot(change[fell], y[fell], "x", ms=7, mew=1.5, color="tab:red")
+        drawn += 1
+    for ax, (_, label) in zip(axes, SCATTER_OUTCOMES):
+        ax.axvline(0.0, color="0.5", lw=0.8)
+        ax.set_ylabel(label, fontsize=8)
+        ax.set_xlabel("change from the base value [%]", fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.grid(alpha=0.3)
+    if drawn:
+        fig.legend(loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=7,
+                   title="key (red x: fell)", title_fontsize=7)
+    failed = sum(1 for r in rows if r.get("error"))
+    fig.suptitle(f"each key alone from '{spec.base}' (0 %: the base, run 0): {len(rows)} runs of "
+                 f"{spec.duration_s:g} s" + (f" ({failed} failed, not drawn)" if failed else ""),
+                 fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out / name, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return name
+
+
+def alone_region(spec, resolved: dict, rows: list[dict]) -> list[dict] | None:
+    """For keys varied alone: how far each side of the base value every run walked.
+
+    Per key (in the spec's order): ``base`` (its value in the base scenario);
+    going out from it on each side through the values tried there,
+    ``down_to`` / ``up_to`` is the farthest such that the centre (run 0) and
+    every value tried from the base out to it walked the whole duration (did
+    not fall, no error), and ``falls_below`` / ``falls_above`` the next value
+    out, the first that did not (None: every value tried walked, or none was
+    tried on that side). A centre that falls gives None everywhere. Keys that
+    are not numbers get ``walks`` ({value: True / False}) only. Returns None
+    without ``spec.alone``.
+    """
+    if not spec.alone:
+        return None
+    centre, by_key = _alone_runs(spec, rows)
+    centre_walked = _walked(centre)
+    region = []
+    for key, _ in spec.alone:
+        base = resolved[key].base_value
+        entry = {"key": key, "base": base,
+                 "walks": {r[key]: _walked(r) for r in by_key[key]}}
+        numeric = base is not None and not isinstance(base, (bool, str))
+        if numeric:
+            for side in ("down", "up"):
+                tried = sorted((r for r in by_key[key]
+                                if (r[key] < base if side == "down" else r[key] > base)),
+                               key=lambda r: abs(r[key] - base))
+                reached, fell_at = None, None
+                if centre_walked:
+                    reached = base
+                    for r in tried:
+                        if not _walked(r):
+                            fell_at = r[key]
+                            break
+                        reached = r[key]
+                entry["down_to" if side == "down" else "up_to"] = reached
+                entry["falls_below" if side == "down" else "falls_above"] = fell_at
+        region.append(entry)
+    return region
+
+
+def _relative(value, base) -> str:
+    """value and its change from base in per cent: '0.675 (-10 %)'."""
+    if value is None:
+        return "-"
+    shown = _markdown_value(value)
+    if base in (None, 0) or isinstance(value, (bool, str)) or value == base:
+        return shown
+    return f"{shown} ({100.0 * (value - base) / abs(base):+.0f} %)"
+
+
+def _alone_section(spec, resolved: dict, rows: list[dict]) -> list[str]:
+    centre, _ = _alone_runs(spec, rows)
+    outcome = ("missing" if centre is None else "failed" if centre.get("error")
+               else f"fell at {centre.get('fell_at_s'):.2f} s" if centre.get("fell")
+               else f"walked {spec.duration_s:g} s")
+    lines = [f"Each key alone from the base (run 0, the base itself: {outcome}). Along each key, "
+             f"each side of the base's value: the farthest value tried such that the base and every "
+             f"value tried out to it walked the whole {spec.duration_s:g} s ('walks to'), and the "
+             f"next one, where it did not ('falls at'); '-': none (every value tried walked, or "
+             f"none was tried on that side):", "",
+             "| key | base | falls at | walks down to | walks up to | falls at |",
+             "|---|---|---|---|---|---|"]
+    for e in alone_region(spec, resolved, rows):
+        base = e["base"]
+        if "down_to" in e:
+            lines.append(f"| `{e['key']}` | {_markdown_value(base)} | "
+                         f"{_relative(e['falls_below'], base)} | {_relative(e['down_to'], base)} | "
+                         f"{_relative(e['up_to'], base)} | {_relative(e['falls_above'], base)} |")
+        else:
+            walks = ", ".join(f"{_markdown_value(v)}: {'walks' if ok else 'falls'}"
+                              for v, ok in e["walks"].items())
+            lines.append(f"| `{e['key']}` | {_markdown_value(base)} | {walks} | | | |")
+    return lines + [""]
+
+
 def _markdown_value(value) -> str:
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
         return ""
@@ -295,6 +438,8 @@ def _table(out: Path, spec, resolved: dict, rows: list[dict]) -> None:
              f"{spec.duration_s:g} s of `{spec.base}`", ""]
     if spec.sets:
         lines += ["Fixed: " + ", ".join(f"`{k}` = {v}" for k, v in spec.sets), ""]
+    if spec.alone:
+        lines += _alone_section(spec, resolved, rows)
     if len(spec.grid) == 2 and not spec.random:
         (rk, rv), (ck, cv) = spec.grid
         by_cell = {(r[rk], r[ck]): r for r in rows}
@@ -344,7 +489,9 @@ def write_figures(out, spec, resolved: dict, rows: dict, *, drm: bool = False) -
     out = Path(out)
     ordered = [rows[k] for k in sorted(rows)]
     written = []
-    if len(spec.grid) == 2 and not spec.random:
+    if spec.alone:
+        written.append(_alone_panels(out, spec, resolved, ordered, "outcomes_alone.png"))
+    elif len(spec.grid) == 2 and not spec.random:
         written += _heat_maps(out, spec, resolved, ordered, spec.duration_s)
     elif len(spec.grid) == 1 and not spec.random:
         written.append(_outcome_panels(out, spec, ordered, spec.swept_keys(), "outcomes.png"))

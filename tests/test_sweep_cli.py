@@ -284,6 +284,17 @@ def test_external_scheduler_and_two_worker_processes_give_the_same_rows(grid_swe
     (["--grid", "ground_friction=0.5,0.6", "--duration", "nan"], "--duration"),
     (["--grid", "ground_friction=0.5,0.6", "--base", "no_such_scenario"], "unknown scenario"),
     (["--grid", "ground_friction=0.5,0.6", "--resume"], "holds no sweep"),
+    (["--alone", "controller.kp[2]=+-10%", "--grid", "ground_friction=0.5,0.6"],
+     "cannot be combined"),
+    (["--alone", "controller.kp[2]=+-10%", "--study", "gains"], "cannot be combined"),
+    (["--alone", "controller.mode=+-10%"], "give its values, not a percentage"),
+    (["--alone", "controller.desired_head_pitch_rad=+-10%"], "a percentage of it is no change"),
+    (["--alone", "controller.kp[2]=+-100%"], "must be in (0, 100)"),
+    (["--alone", "controller.kp[2]=1000,1100"], "1100.0 is the base value"),
+    (["--alone", "controller.kp[2]=1000,1000"], "repeated"),
+    (["--alone", "controller.kp[2]=1000,"], "no empty value"),
+    (["--alone", "controller.kp[2]=+-10%", "--set", "controller.kp[2]=900"], "given twice"),
+    (["--alone", "controller.kpp[2]=+-10%"], "unknown key 'kpp'"),
 ])
 def test_bad_input_one_error_line_exit_2_nothing_written(tmp_path, capsys, extra, fragment):
     out = tmp_path / "out"
@@ -369,3 +380,48 @@ def test_an_interrupt_lost_in_a_gc_callback_still_ends_the_sweep():
         with pytest.raises(KeyboardInterrupt):
             signal.raise_signal(signal.SIGTERM)  # the first signal raises at once
         assert stop.signal_name == "SIGTERM"
+
+
+# ------------------------------------------------------------ --alone: one key at a time
+ALONE_ARGS = ["--base", "default", "--alone", "controller.kp[2]=+-10%",
+              "--alone", "ground_friction=0.6", "--set", "drm_monitor.enabled=false",
+              "--duration", "0.6", "--quiet"]
+
+
+def test_alone_runs_the_centre_then_each_value_with_only_its_key_changed(tmp_path):
+    from diagrams.simulate import simulate_walk
+
+    out = tmp_path / "alone"
+    assert main([*ALONE_ARGS, "--out", str(out), "--workers", "1"]) == 0
+    table = pd.read_parquet(out / RUNS_FILE)
+    sweep = json.loads((out / SWEEP_FILE).read_text())
+    assert list(table.columns) == ["run_id", "overrides", "controller.kp[2]", "ground_friction",
+                                   *OUTCOME_COLUMNS]
+    # Run 0 is the base (with the --set); then each value alone, the other key at the base's.
+    assert list(zip(table["controller.kp[2]"], table["ground_friction"])) == [
+        (1100.0, 0.7), (990.0, 0.7), (1210.0, 0.7), (1100.0, 0.6)]
+    assert [json.loads(o) for o in table["overrides"]] == [
+        {"drm_monitor.enabled": False},
+        {"drm_monitor.enabled": False, "controller.kp[2]": 990.0},
+        {"drm_monitor.enabled": False, "controller.kp[2]": 1210.0},
+        {"drm_monitor.enabled": False, "ground_friction": 0.6}]
+    assert sweep["spec"]["alone"] == [["controller.kp[2]", [990.0, 1210.0]],
+                                      ["ground_friction", [0.6]]]
+    # The centre is the base scenario's own walk, the same numbers as simulated here.
+    scenario = load_scenario("default")
+    scenario.drm_monitor.enabled = False
+    here = row_from_walk(walk_arrays_with_drm(result := simulate_walk(scenario, 0.6)),
+                         result.summary, drm=False)
+    for column in OUTCOME_COLUMNS:
+        if column not in TIMING_COLUMNS:
+            assert _same(here[column], table.iloc[0][column]), column
+    # Each changed value reaches its worker's diagram: four different walks.
+    assert table["mean_waist_height_m"].nunique() == 4
+    assert not table["fell"].any()
+    text = (out / "table.md").read_text()
+    assert "| `controller.kp[2]` | 1100 | - | 990 (-10 %) | 1210 (+10 %) | - |" in text
+    assert "| `ground_friction` | 0.7 | - | 0.6 (-14 %) | 0.7 | - |" in text
+    assert (out / "outcomes_alone.png").read_bytes()[:4] == b"\x89PNG"
+    # --resume with no spec arguments reads the spec (its alone keys too): nothing to run.
+    assert main(["--out", str(out), "--resume", "--quiet"]) == 0
+    assert len(read_rows(out)) == 4
