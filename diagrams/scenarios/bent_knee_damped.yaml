@@ -1,6 +1,6 @@
 # Exploratory (issue 14 items 1 and 4, docs/lift_walker.md "Ordering the
 # waist by Kz on the centred walker (sweeps ko01-ko06)" and "The damped
-# walker in the paper's band (sweeps db01-db16)"): bent_knee_centered with a
+# walker in the paper's band (sweeps db01-db19)"): bent_knee_centered with a
 # horizontal damper at the camera point (controller.head_speed_damping),
 # F_x = -b (v_Cx - v_ref) through J_h's x row, and the swing path lengthened
 # from 0.75 s to 0.80 s. Every other value is bent_knee_centered's (head
