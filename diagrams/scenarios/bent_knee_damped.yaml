@@ -26,7 +26,12 @@
 #   reference speed to v_ref limps worse (133-409 mm, db05-db06); at v_ref
 #   0.40 the path walks at 0.72 s (limping, 143 mm), 0.80 s (17 mm) and
 #   0.85 s (10 mm, step 0.512 m: above the band) (db08, db11).
-# Not the default walker.
+# At these values (30 s, db12-db17): all 7 of Kz = 700-1500 walk in the
+# paper's band (0.433-0.473 m, 2.12-2.36 km/h), the waist rising at every
+# step 0.793 -> 0.825 m; 155 s at 1100 is 211 steps; 0.5 and 2 ms plant steps
+# walk the same to 6 mm; v_ref and the path +-10 % alone walk (the path's
+# +-10 % leaves the band: 0.358 / 0.512 m). It limps at Kz 700, 950 and 967
+# (68-112 mm). Not the default walker.
 base: bent_knee_centered
 name: bent_knee_damped
 description: "augmented VLS, Kp = diag[20, 290, 1100], no gravity compensation, a bent support-knee spring, a 0.8 s paced swing with a Raibert speed gain of 0.2 s, a 200 N s/m head speed damper about 0.35 m/s (exploratory)"
