@@ -187,8 +187,9 @@ class HeadSpeedDampingConfig:
     """A horizontal damper at the camera point about a reference walking speed (HeadSpeedDamping)."""
 
     # Apply the damper (augmented mode only). Used by the exploratory
-    # scenario bent_knee_damped (docs/lift_walker.md, "Ordering the waist by
-    # Kz on the centred walker").
+    # scenarios bent_knee_damped and bent_knee_damped_camera
+    # (docs/lift_walker.md, "Ordering the waist by Kz on the centred walker"
+    # and "The damped walker with a camera and pushes").
     enabled: bool = False
     # Damping b of the horizontal force F_x = -b (v_Cx - v_ref) at the
     # camera point [N s/m], >= 0.
@@ -196,51 +197,116 @@ class HeadSpeedDampingConfig:
     # Reference speed v_ref of the damper [m/s] (0.597 m/s = 2.15 km/h, the
     # paper's mean walking speed).
     reference_speed_mps: float = 0.597
+    # Time constant of the first-order low-pass on the measured speed [s],
+    # >= 0 (0: the raw measure of each tick while the support foot is flat).
+    # The measure comes from the joint rates, which carry the light foot's
+    # contact vibration: raw (and not held off the flat foot), the damper
+    # (b 200 N s/m through the ankle's 1.5 m lever) is an explicit loop at
+    # the 3 ms hold that shakes the walker down in 0.4-2.4 s at every Kz;
+    # 30 ms (10 control periods, 2 camera frames at 60 Hz) walks
+    # (docs/lift_walker.md, "The damped walker with a camera and pushes").
+    speed_filter_time_constant_s: float = 0.03
 
 
 class HeadSpeedDamping:
     """tau = J_h,x^T F_x with F_x = -b (v_Cx - v_ref): a damped speed loop at the head.
 
     J_h,x is the x row of the law's support-rooted camera-point Jacobian
-    (eq. 31's J_h; tau_1 dropped as there), v_Cx the camera point's world
-    forward speed. The same as the law's Kx term with its target moved back
-    by b (v_Cx - v_ref) / Kx: a target that gives way to a slow walk and
-    holds back a fast one. The force and the speed are at the same point, so
+    (eq. 31's J_h; tau_1 dropped as there). v_Cx is the camera point's
+    forward speed as a walker with joint encoders measures it: J_h,x times
+    the chain's joint rates (the toe pivot's rate, the foot's pitch rate q1',
+    left out: no encoder measures it), i.e. the camera point's velocity
+    relative to the support foot, which is its world velocity while the foot
+    is flat and sticks (the pose estimator's model between frames,
+    systems/pose_estimator.py); low-passed with the time constant
+    ``speed_filter_time_constant_s`` and held while the support foot is not
+    flat (on its toe or its heel only: then the foot moves, and the joint
+    rates miss that motion). The filter's value is the controller's
+    discrete state (``head_speed``, systems/vls_controller.py); this part
+    holds none.
+
+    The same as the law's Kx term with its target moved back by
+    b (v_Cx - v_ref) / Kx: a target that gives way to a slow walk and holds
+    back a fast one. The force and the speed are at the same point, so
     relative to a frame moving at v_ref it only takes energy out. Reason (a
     probe, docs/lift_walker.md): with the foot-relative head target nothing
     in the law opposes a faster walk, and the Kz term's extension stroke on
     the newly landed support knee turns into speed that grows with Kz (and
     lengthens the step and lowers the waist); the world-paced target, the
     one speed loop the law has, is an under-damped servo (Kx alone, no
-    damping). Written at the controller's 3 ms hold: explicit, so b T is
-    kept small against the body's mass (b T / m = 0.005 at b = 100 N s/m).
+    damping). Written at the controller's 3 ms hold: explicit, hence the
+    filter (the raw joint-rate measure makes the loop unstable).
     """
 
     name = "head_speed_damping"
 
     def __init__(self, config: HeadSpeedDampingConfig, layout: HumanoidLayout, *,
                  head_body, p_BC):
+        if config.damping_ns_per_m < 0:
+            raise ValueError("head_speed_damping.damping_ns_per_m must be >= 0")
+        if config.speed_filter_time_constant_s < 0:
+            raise ValueError("head_speed_damping.speed_filter_time_constant_s must be >= 0")
         self.config = config
         self._layout = layout
         self._head_body = head_body
         self._head_frame = head_body.body_frame()
         self._p_BC = np.asarray(p_BC, dtype=float)
 
+    def _jacobian_x(self, tick: Tick) -> np.ndarray:
+        """The x row of the support-rooted chain's camera-point Jacobian, (nc,)."""
+        return tick.chain.jacobian(self._head_frame, self._p_BC, rows=("x",))[0]
+
     def camera_speed(self, tick: Tick) -> float:
-        """World forward speed v_Cx of the camera point at this tick [m/s]."""
-        V_WH = tick.velocity(self._head_body)
-        p_HoC_W = tick.pose(self._head_body).rotation().multiply(self._p_BC)
-        return float(V_WH.translational()[0] + np.cross(V_WH.rotational(), p_HoC_W)[0])
+        """Forward speed of the camera point relative to the support foot, from the encoders [m/s].
 
-    def force(self, tick: Tick) -> float:
-        """F_x at the camera point [N]."""
-        c = self.config
-        return -c.damping_ns_per_m * (self.camera_speed(tick) - c.reference_speed_mps)
-
-    def add_to(self, u: np.ndarray, tick: Tick) -> None:
+        J_h,x times the joint rates (unfiltered): the camera point's world x
+        velocity if the support foot is still (flat and sticking). While the
+        foot pivots on its toe (or rocks, or slides) the foot's own motion
+        is missing from it.
+        """
         chain = tick.chain
-        J_x = chain.jacobian(self._head_frame, self._p_BC, rows=("x",))
-        u += chain.actuation_from_chain(J_x[0] * self.force(tick))
+        J_x = self._jacobian_x(tick)
+        if chain.toe_pivot:  # coordinate 0 is q1, the foot's pitch
+            return float(J_x[1:] @ chain.v[1:])
+        return float(J_x @ chain.v)
+
+    @staticmethod
+    def measure_holds(tick: Tick) -> bool:
+        """True when the encoders' measure is the camera point's world speed: the support foot flat.
+
+        The gait report's contact evidence of the support foot: heel and toe
+        on the ground. On its toe (q1 present), on its heel only (rocking
+        after an exchange) or without evidence the foot moves or may move,
+        and no encoder measures that motion.
+        """
+        evidence = _evidence(tick, tick.support)
+        return evidence is not None and evidence.flat
+
+    def filtered_speed(self, previous: float, tick: Tick, period_s: float) -> float:
+        """The low-passed speed after this tick [m/s]: a backward-Euler first-order filter.
+
+        previous: the filter's value after the last tick; period_s: the
+        controller's sample period T. v = previous + T / (tau + T) (v_meas - previous)
+        while the support foot is flat (measure_holds); otherwise the filter
+        holds its value (v = previous), as the pose estimator carries on
+        from its last frame.
+        """
+        if not self.measure_holds(tick):
+            return previous
+        measured = self.camera_speed(tick)
+        if self.config.speed_filter_time_constant_s == 0.0:
+            return measured
+        T = period_s
+        return previous + T / (self.config.speed_filter_time_constant_s + T) * (measured - previous)
+
+    def force(self, speed: float) -> float:
+        """F_x at the camera point for a measured speed [N]."""
+        c = self.config
+        return -c.damping_ns_per_m * (speed - c.reference_speed_mps)
+
+    def add_to(self, u: np.ndarray, tick: Tick, *, speed: float) -> None:
+        """u += J_h,x^T F_x(speed); speed: the filtered speed of this tick [m/s]."""
+        u += tick.chain.actuation_from_chain(self._jacobian_x(tick) * self.force(speed))
 
 
 @dataclass

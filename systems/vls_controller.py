@@ -86,7 +86,8 @@ class AugmentedVlsController(VlsLaw):
 
     State (named discrete groups): VlsLaw's, ``swing_start_x`` (the world x
     of the swing ankle at the last exchange [m], where the swing-foot path
-    starts) and, with a joint-PD part, ``posture_targets`` (the initial
+    starts), with the head speed damper ``head_speed`` (its low-passed
+    camera-point speed [m/s]) and, with a joint-PD part, ``posture_targets`` (the initial
     joint angles, actuator order [rad]) and the held ``pd_desired_state``.
 
     The torques of one update, in one place (:meth:`_add_parts`):
@@ -106,9 +107,13 @@ class AugmentedVlsController(VlsLaw):
         self.torque_parts = []
         if p.gravity_compensation.enabled:
             self.torque_parts.append(GravityCompensation(p.gravity_compensation, layout))
+        self.head_speed_damping = None
         if p.head_speed_damping.enabled:
-            self.torque_parts.append(HeadSpeedDamping(
-                p.head_speed_damping, layout, head_body=self._law.head_body, p_BC=self._law.p_BC))
+            self.head_speed_damping = HeadSpeedDamping(
+                p.head_speed_damping, layout, head_body=self._law.head_body, p_BC=self._law.p_BC)
+            self.torque_parts.append(self.head_speed_damping)
+            # The damper's low-passed camera-point speed [m/s].
+            self._head_speed_state = self.DeclareDiscreteState(1)
         if p.sole_clip.enabled:
             self.torque_parts.append(SoleClip(p.sole_clip, layout))
         if p.push_off.enabled:
@@ -142,11 +147,21 @@ class AugmentedVlsController(VlsLaw):
     def parts_config(self) -> ControllerPartsConfig:
         return self._parts_config
 
+    def head_speed(self, context) -> float:
+        """The head speed damper's low-passed camera-point speed held in this system's Context [m/s]."""
+        if self.head_speed_damping is None:
+            raise ValueError("the head speed damper is not enabled")
+        return float(context.get_discrete_state(self._head_speed_state).get_value()[0])
+
     def _swing_ankle_x(self, tick: Tick) -> float:
         return self._layout.foot_x(tick, tick.swing)
 
     def _initialize_parts(self, tick: Tick, discrete_state) -> None:
         tick.swing_start_x = self._swing_ankle_x(tick)
+        if self.head_speed_damping is not None:
+            # The filter starts at the first measure.
+            discrete_state.get_mutable_vector(self._head_speed_state).SetAtIndex(
+                0, self.head_speed_damping.camera_speed(tick))
         discrete_state.get_mutable_vector(self._swing_start_x_state).SetAtIndex(
             0, tick.swing_start_x)
         if self._pd_state is not None:
@@ -169,7 +184,13 @@ class AugmentedVlsController(VlsLaw):
         """u = each torque part applied to the law's u, in order; the joint-PD targets."""
         tau_g_norm = 0.0
         for part in self.torque_parts:
-            norm = part.add_to(u, tick)
+            if part is self.head_speed_damping:
+                speed_state = discrete_state.get_mutable_vector(self._head_speed_state)
+                speed = part.filtered_speed(speed_state.GetAtIndex(0), tick, self._law.config.control_period_s)
+                speed_state.SetAtIndex(0, speed)
+                norm = part.add_to(u, tick, speed=speed)
+            else:
+                norm = part.add_to(u, tick)
             if norm is not None:
                 tau_g_norm = norm
         if self._pd_state is not None:

@@ -65,14 +65,14 @@ def _flat_soles_leaning(plant, humanoid):
 
 
 def _tick(model, context, *, t=0.2, t1=0.0, swing_load=0.0, swing_contact=None,
-          support_load=600.0, toe_pivot=False, swing_start_x=0.0):
+          support_load=600.0, toe_pivot=False, swing_start_x=0.0, support_heel=True):
     plant, humanoid, _, dynamics = model
     in_contact = swing_load > 0 if swing_contact is None else swing_contact
     report = dataclasses.replace(
         initial_report(GaitStateParams(initial_support_side="right")),
         support_side="right", swing_side="left", t1=t1, toe_pivot=toe_pivot,
         evidence={"left": FootEvidence(heel_contact=in_contact, normal_force=swing_load),
-                  "right": FootEvidence(heel_contact=True, toe_contact=True,
+                  "right": FootEvidence(heel_contact=support_heel, toe_contact=True,
                                         normal_force=support_load)})
     return Tick(t=t, x=plant.GetPositionsAndVelocities(context), plant=plant,
                 plant_context=context, report=report, X_HR=RigidTransform(), dynamics=dynamics,
@@ -207,49 +207,148 @@ def test_support_knee_spring_acts_on_the_support_knee_only(model):
     assert part.torque(_tick(model, context)) == pytest.approx(-18.0)
 
 
+def _welded_camera_point_x(plant, humanoid, context, p_BC, angles=None):
+    """x of the camera point in the reference model welded at the right sole (its world: the sole)."""
+    reference, _ = welded_gravity_torques(plant, humanoid, context, "right")
+    reference_context = reference.CreateDefaultContext()
+    for name in humanoid.actuated_joint_names:
+        angle = plant.GetJointByName(name).get_angle(context) if angles is None else angles[name]
+        reference.GetJointByName(name).set_angle(reference_context, angle)
+    head = reference.GetBodyByName("head")
+    return reference, reference_context, float(
+        reference.EvalBodyPoseInWorld(reference_context, head).multiply(p_BC)[0])
+
+
+def test_head_speed_damping_measures_the_camera_speed_from_the_encoders_alone(model):
+    plant, humanoid, layout, _ = model
+    context = _flat_soles_leaning(plant, humanoid)
+    # Joint rates of a support leg extending and a trunk pitching forward.
+    rates = {"right_ankle": 0.8, "right_knee": -0.6, "right_hip": 0.4, "waist_pitch": 0.3,
+             "neck": -0.2, "left_hip": 1.1, "left_knee": -0.9}
+    for name, rate in rates.items():
+        plant.GetJointByName(name).set_angular_rate(context, rate)
+    head = plant.GetBodyByName("head")
+    p_BC = np.array([0.05, 0.0, 0.10])
+    part = HeadSpeedDamping(HeadSpeedDampingConfig(
+        enabled=True, damping_ns_per_m=200.0, reference_speed_mps=0.6), layout,
+        head_body=head, p_BC=p_BC)
+    # Independent: a central finite difference of the camera point's position
+    # relative to the support sole, the reference model welded there, with
+    # the joints advanced along their rates.
+    h = 1e-6
+    angles = {name: plant.GetJointByName(name).get_angle(context)
+              for name in humanoid.actuated_joint_names}
+    ahead = {n: a + h * rates.get(n, 0.0) for n, a in angles.items()}
+    behind = {n: a - h * rates.get(n, 0.0) for n, a in angles.items()}
+    v_expected = (_welded_camera_point_x(plant, humanoid, context, p_BC, ahead)[2]
+                  - _welded_camera_point_x(plant, humanoid, context, p_BC, behind)[2]) / (2 * h)
+    assert abs(v_expected) > 0.3  # the test moves the camera
+    speed = part.camera_speed(_tick(model, context))
+    assert speed == pytest.approx(v_expected, abs=1e-6)
+    # No truth of the floating base: the base's own rates (the whole robot
+    # sliding forward at 0.9 m/s, pitching at 0.5 rad/s, which the plant's
+    # world velocity of the head would carry) do not reach the measure, in
+    # the flat chain nor in the toe-pivot chain (whose q1 rate, the foot's
+    # pitch rate, no encoder measures).
+    plant.GetJointByName("base_x").set_translation_rate(context, 0.9)
+    plant.GetJointByName("base_pitch").set_angular_rate(context, 0.5)
+    V_WH = plant.EvalBodySpatialVelocityInWorld(context, head)
+    p_HoC_W = plant.EvalBodyPoseInWorld(context, head).rotation().multiply(p_BC)
+    world_speed = V_WH.translational()[0] + np.cross(V_WH.rotational(), p_HoC_W)[0]
+    assert abs(world_speed - speed) > 0.5
+    assert part.camera_speed(_tick(model, context)) == pytest.approx(speed, abs=1e-9)
+    assert part.camera_speed(_tick(model, context, toe_pivot=True)) == pytest.approx(
+        speed, abs=1e-9)
+    # With the support foot still (the plant's velocities those of the chain,
+    # v = T v_c), the measure is the camera point's true world speed.
+    chain = _tick(model, context).chain
+    plant.SetVelocities(context, chain.T @ chain.v)
+    V_WH = plant.EvalBodySpatialVelocityInWorld(context, head)
+    world_speed = V_WH.translational()[0] + np.cross(V_WH.rotational(), p_HoC_W)[0]
+    assert world_speed == pytest.approx(speed, abs=1e-9)
+
+
 def test_head_speed_damping_is_a_horizontal_force_at_the_camera_through_the_welded_jacobian(model):
     plant, humanoid, layout, _ = model
     context = _flat_soles_leaning(plant, humanoid)
-    # The whole robot translating forward at 0.9 m/s and pitching at 0.5 rad/s.
+    # The support leg extending and the trunk pitching forward; the base
+    # translating and pitching as well (not seen by the measure).
+    for name, rate in (("right_ankle", -2.4), ("right_knee", 1.6), ("waist_pitch", -1.0)):
+        plant.GetJointByName(name).set_angular_rate(context, rate)
     plant.GetJointByName("base_x").set_translation_rate(context, 0.9)
-    plant.GetJointByName("base_pitch").set_angular_rate(context, 0.5)
     head = plant.GetBodyByName("head")
     p_BC = np.array([0.05, 0.0, 0.10])
     part = HeadSpeedDamping(HeadSpeedDampingConfig(
         enabled=True, damping_ns_per_m=200.0, reference_speed_mps=0.6), layout,
         head_body=head, p_BC=p_BC)
     tick = _tick(model, context)
-    # Camera-point speed: base rate + omega x r (pitch about +y: v_x += w z_rel).
-    X_WH = plant.EvalBodyPoseInWorld(context, head)
-    base = plant.GetJointByName("base_pitch").frame_on_child().CalcPoseInWorld(context).translation()
-    p_BaseC = X_WH.multiply(p_BC) - base
-    v_expected = 0.9 + 0.5 * p_BaseC[2]
-    assert part.camera_speed(tick) == pytest.approx(v_expected, abs=1e-9)
-    F = -200.0 * (v_expected - 0.6)
-    assert part.force(tick) == pytest.approx(F, abs=1e-7)
-    assert F < -50.0  # faster than the reference: pushed back
-    u = np.full(plant.num_actuators(), 1.5)
-    part.add_to(u, tick)
-    # Second method: J^T F of the reference model welded at the right sole.
-    reference, _ = welded_gravity_torques(plant, humanoid, context, "right")
-    reference_context = reference.CreateDefaultContext()
-    for name in humanoid.actuated_joint_names:
-        reference.GetJointByName(name).set_angle(
-            reference_context, plant.GetJointByName(name).get_angle(context))
+    # The welded reference model: its Jacobian at the camera point.
+    reference, reference_context, _ = _welded_camera_point_x(plant, humanoid, context, p_BC)
     J = reference.CalcJacobianTranslationalVelocity(
         reference_context, JacobianWrtVariable.kV, reference.GetBodyByName("head").body_frame(),
         p_BC, reference.world_frame(), reference.world_frame())
+    v_joints = np.zeros(reference.num_velocities())
+    for name in humanoid.actuated_joint_names:
+        v_joints[reference.GetJointByName(name).velocity_start()] = \
+            plant.GetJointByName(name).get_angular_rate(context)
+    v_expected = float(J[0] @ v_joints)
+    assert part.camera_speed(tick) == pytest.approx(v_expected, abs=1e-9)
+    F = -200.0 * (v_expected - 0.6)
+    assert part.force(part.camera_speed(tick)) == pytest.approx(F, abs=1e-7)
+    assert F < -50.0  # faster than the reference: pushed back
+    u = np.full(plant.num_actuators(), 1.5)
+    part.add_to(u, tick, speed=v_expected)
+    # J^T F of the reference model welded at the right sole.
     for name in humanoid.actuated_joint_names:
         expected = 0.0 if name.startswith("left_") else J[0, reference.GetJointByName(
             name).velocity_start()] * F
         assert u[_row(plant, name)] - 1.5 == pytest.approx(expected, abs=1e-7), name
     # A forward force at the head pulls back through the support ankle (dorsiflexion).
     assert abs(u[_row(plant, "right_ankle")] - 1.5) > 20.0
-    # At the reference speed, no torque.
-    plant.GetJointByName("base_x").set_translation_rate(context, 0.6 - 0.5 * p_BaseC[2])
+    # At the reference speed, no torque: the joint rates scaled to it.
+    for name, rate in (("right_ankle", -2.4), ("right_knee", 1.6), ("waist_pitch", -1.0)):
+        plant.GetJointByName(name).set_angular_rate(context, rate * 0.6 / v_expected)
+    tick = _tick(model, context)
+    assert part.camera_speed(tick) == pytest.approx(0.6, abs=1e-12)
     u = np.zeros(plant.num_actuators())
-    part.add_to(u, _tick(model, context))
+    part.add_to(u, tick, speed=part.camera_speed(tick))
     np.testing.assert_allclose(u, 0.0, atol=1e-9)
+
+
+def test_head_speed_damping_low_passes_its_measure_with_the_time_constant(model):
+    plant, humanoid, layout, _ = model
+    context = _flat_soles_leaning(plant, humanoid)
+    plant.GetJointByName("right_ankle").set_angular_rate(context, -0.7)
+    head = plant.GetBodyByName("head")
+
+    def part(tau):
+        return HeadSpeedDamping(HeadSpeedDampingConfig(
+            enabled=True, damping_ns_per_m=200.0, speed_filter_time_constant_s=tau), layout,
+            head_body=head, p_BC=np.zeros(3))
+
+    tick = _tick(model, context)
+    measured = part(0.03).camera_speed(tick)
+    assert measured > 0.5  # the ankle's rate times the head's 1.5 m lever
+    # tau = 0: the raw measure, whatever came before.
+    assert part(0.0).filtered_speed(-3.0, tick, 0.003) == measured
+    # A step from 0 held for n ticks: 1 - (tau / (tau + T))^n of the step
+    # (backward Euler); after one time constant (10 ticks of 3 ms) 61.4 %,
+    # close to the continuous filter's 1 - 1/e = 63.2 %.
+    filtered = part(0.03)
+    v = 0.0
+    for n in range(1, 31):
+        v = filtered.filtered_speed(v, tick, 0.003)
+        assert v == pytest.approx(measured * (1.0 - (0.03 / 0.033) ** n), rel=1e-12)
+        if n == 10:
+            assert v / measured == pytest.approx(0.6145, abs=1e-4)
+    # Off the flat foot (on its toe: the paper's q1, which no encoder sees)
+    # the filter holds its value, whatever the joints do.
+    on_toe = _tick(model, context, toe_pivot=True, support_heel=False)
+    assert not filtered.measure_holds(on_toe) and filtered.measure_holds(tick)
+    assert filtered.filtered_speed(0.25, on_toe, 0.003) == 0.25
+    assert part(0.0).filtered_speed(0.25, on_toe, 0.003) == 0.25
+    with pytest.raises(ValueError, match="speed_filter_time_constant_s"):
+        part(-0.01)
 
 
 def test_trunk_upright_makes_the_support_hip_pd_a_pelvis_pitch_pd(model):
