@@ -36,7 +36,7 @@ def test_the_variants_are_layers_of_high_gain():
         "cycle_candidate": "high_gain", "short_steps": "high_gain",
         "camera_60hz": "default", "bent_knee_spring": "high_gain",
         "bent_knee_paced": "bent_knee_spring", "bent_knee_centered": "bent_knee_paced",
-        "bent_knee_damped": "bent_knee_centered",
+        "bent_knee_damped": "bent_knee_centered", "bent_knee_damped_camera": "bent_knee_damped",
         "high_gain": None,
         "paper_exact": None}
 

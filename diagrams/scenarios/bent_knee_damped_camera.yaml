@@ -1,0 +1,25 @@
+# Exploratory (issue 14 item 5, docs/lift_walker.md "The damped walker with a
+# camera and pushes"): bent_knee_damped with a real camera, camera_60hz's
+# layer over default: 17 ms frames (58.8 Hz, a whole number of the 1 ms
+# plant steps), one frame (17 ms) late, 1 mm per head-frame axis of position
+# noise and 2 mrad per axis of orientation noise (seeded), and the pose
+# estimator between the camera and the controller (systems/pose_estimator.py).
+# The head speed damper measures its speed from the joint encoders
+# (controller.head_speed_damping, systems/controller_parts.py), so nothing of
+# the plant's truth reaches the controller but through the camera, the
+# encoders and the gait-state system's contacts (the support-rooted J_h
+# itself is evaluated at the plant's configuration, as in every scenario).
+# Measured (sweep dc04, 60 s): walks at Kz = 900 / 950 / 1100 (88 / 87 / 88
+# steps, 0.503 / 0.494 / 0.493 m, 2.67 / 2.62 / 2.61 km/h, waist 0.806 /
+# 0.810 / 0.812 m), the gait of bent_knee_damped without the camera; like
+# it, 14-24 % faster than the paper's 2.15 km/h.
+base: bent_knee_damped
+name: bent_knee_damped_camera
+description: "bent_knee_damped with a 60 Hz camera (17 ms frames, 17 ms late, 1 mm / 2 mrad noise) and the pose estimator (exploratory)"
+pose_sensor:
+  sample_period_s: 0.017
+  latency_s: 0.017
+  position_noise_std_m: 0.001
+  angle_noise_std_rad: 0.002
+pose_estimator:
+  enabled: true
