@@ -12,7 +12,7 @@
 # Measured (sweep dc04, 60 s): walks at Kz = 900 / 950 / 1100 (88 / 87 / 88
 # steps, 0.503 / 0.494 / 0.493 m, 2.67 / 2.62 / 2.61 km/h, waist 0.806 /
 # 0.810 / 0.812 m), the gait of bent_knee_damped without the camera; like
-# it, 14-24 % faster than the paper's 2.15 km/h.
+# it, 21-24 % faster than the paper's 2.15 km/h.
 base: bent_knee_damped
 name: bent_knee_damped_camera
 description: "bent_knee_damped with a 60 Hz camera (17 ms frames, 17 ms late, 1 mm / 2 mrad noise) and the pose estimator (exploratory)"
