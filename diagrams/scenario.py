@@ -485,6 +485,11 @@ def _validate_controller(s: Scenario) -> None:
              "controller.support_knee_spring.stiffness_nm_per_rad", "must be >= 0")
     _require(spring.damping_nms_per_rad >= 0,
              "controller.support_knee_spring.damping_nms_per_rad", "must be >= 0")
+    damper = c.head_speed_damping
+    _require(damper.damping_ns_per_m >= 0,
+             "controller.head_speed_damping.damping_ns_per_m", "must be >= 0")
+    _require(damper.speed_filter_time_constant_s >= 0,
+             "controller.head_speed_damping.speed_filter_time_constant_s", "must be >= 0")
     knee = c.knee_pd
     _require(0 < knee.unload_fraction <= 1, "controller.knee_pd.unload_fraction",
              "must be in (0, 1]")

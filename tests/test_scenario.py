@@ -89,6 +89,8 @@ def test_every_field_is_commented():
     ("controller: {swing_ankle_level: {kp: -1.0}}", "controller.swing_ankle_level.kp"),
     ("controller: {support_knee_spring: {stiffness_nm_per_rad: -1.0}}",
      "controller.support_knee_spring.stiffness_nm_per_rad"),
+    ("controller: {head_speed_damping: {speed_filter_time_constant_s: -0.01}}",
+     "controller.head_speed_damping.speed_filter_time_constant_s"),
     ("controller: {swing_ankle_level: {kpp: 1.0}}", "controller.swing_ankle_level.kpp"),
     ("controller: {sole_clip: {enabled: 1}}", "controller.sole_clip.enabled"),
     ("controller: {gravity_compensation: {fraction: 1.5}}",
