@@ -31,7 +31,10 @@
 # step 0.793 -> 0.825 m; 155 s at 1100 is 211 steps; 0.5 and 2 ms plant steps
 # walk the same to 6 mm; v_ref and the path +-10 % alone walk (the path's
 # +-10 % leaves the band: 0.358 / 0.512 m). It limps at Kz 700, 950 and 967
-# (68-112 mm). Not the default walker.
+# (68-112 mm). These were measured with the damper on the plant's head
+# velocity; on its encoder measure (main, db20-db22) 700 / 900 / 1100 /
+# 1500 walk 30 s in the band (0.425-0.466 m, 2.07-2.33 km/h), but Kz 950
+# falls at 1.5 s and 967 limps 236 mm (15 s). Not the default walker.
 base: bent_knee_centered
 name: bent_knee_damped
 description: "augmented VLS, Kp = diag[20, 290, 1100], no gravity compensation, a bent support-knee spring, a 0.8 s paced swing with a Raibert speed gain of 0.2 s, a 200 N s/m head speed damper about 0.35 m/s (exploratory)"
