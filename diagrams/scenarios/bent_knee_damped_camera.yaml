@@ -9,10 +9,13 @@
 # the plant's truth reaches the controller but through the camera, the
 # encoders and the gait-state system's contacts (the support-rooted J_h
 # itself is evaluated at the plant's configuration, as in every scenario).
-# Measured (sweep dc04, 60 s): walks at Kz = 900 / 950 / 1100 (88 / 87 / 88
-# steps, 0.503 / 0.494 / 0.493 m, 2.67 / 2.62 / 2.61 km/h, waist 0.806 /
-# 0.810 / 0.812 m), the gait of bent_knee_damped without the camera; like
-# it, 21-24 % faster than the paper's 2.15 km/h.
+# Measured at bent_knee_damped's values of now (v_ref 0.35 m/s, path 0.80 s;
+# sweep lc_cam, 60 s, docs/lift_walker.md "The damped walker as merged"):
+# walks at Kz = 900 and 1100 (81 steps each, 0.421 / 0.446 m, 2.05 / 2.19
+# km/h, waist 0.814 / 0.812 m), the gait of bent_knee_damped without the
+# camera; Kz = 950 falls at 5.8 s (without the camera at 1.5 s). At the
+# damper's earlier values (0.597 m/s, 0.75 s; dc04) all three walked 60 s,
+# 21-24 % faster than the paper.
 base: bent_knee_damped
 name: bent_knee_damped_camera
 description: "bent_knee_damped with a 60 Hz camera (17 ms frames, 17 ms late, 1 mm / 2 mrad noise) and the pose estimator (exploratory)"
