@@ -1,18 +1,23 @@
 """The exploratory bent_knee_damped scenario (docs/lift_walker.md, "Ordering the waist
-by Kz on the centred walker" and "The damped walker in the paper's band").
+by Kz on the centred walker", "The damped walker in the paper's band" and "The
+lean damped walker").
 
 bent_knee_centered with the head speed damper (controller.head_speed_damping,
-b = 200 N s/m about 0.35 m/s) and the swing path lengthened from 0.75 s to
-0.80 s: over Kz = 700-1500 the waist rises with Kz, and at the paper's gain
-the walk is in the paper's band (0.43 m, 2.15 km/h within 15 %).
+b = 200 N s/m about 0.35 m/s), the swing path lengthened from 0.75 s to
+0.80 s, the head target raised from 1.67 m to 1.75 m, a bent-knee start
+(0.3 rad), the two swing-knee rules the planner overrides switched off and
+the values inherited from high_gain rounded: over Kz = 700-1500 the waist
+rises with Kz, and at the paper's gains the walk is in the paper's band
+(0.43 m, 2.15 km/h within 15 %) without a limp.
 Measured for these tests (6 s walks, means after the first 5 exchanges):
-Kz = 700: waist 0.793 m, support knee 0.657 rad, steps 0.28-0.67 m (it limps
-at the start: alternation 183 mm);
-Kz = 1100: waist 0.813 m, knee 0.493 rad, mean step 0.441 m, 2.17 km/h,
-steps 0.40-0.50 m;
-Kz = 1500: waist 0.824 m, knee 0.382 rad, steps 0.429-0.443 m;
+Kz = 700: waist 0.812 m, support knee 0.525 rad, steps 0.38-0.54 m;
+Kz = 950: waist 0.815 m, knee 0.473 rad, mean step 0.447 m, 2.19 km/h,
+steps 0.439-0.456 m;
+Kz = 1100: waist 0.820 m, knee 0.414 rad, mean step 0.448 m, 2.18 km/h,
+steps 0.434-0.456 m;
+Kz = 1500: waist 0.825 m, knee 0.346 rad, steps 0.431-0.458 m;
 bent_knee_centered at 700: two backward steps at the start (-0.10, -0.15 m),
-then steps of 0.20-0.80 m (it falls at 6.05 s).
+then steps of 0.20-0.80 m.
 """
 
 import numpy as np
@@ -35,39 +40,116 @@ def _walk(base: str, kz: float):
     return result, row_from_walk(result.data, result.summary, drm=False)
 
 
-def test_only_the_damper_and_the_swing_path_differ_from_bent_knee_centered():
+def test_the_walker_differs_from_bent_knee_centered_by_its_damper_path_head_target_start_and_roundings():
     damped = scenario_as_dict(load_scenario("bent_knee_damped"))
     centered = scenario_as_dict(load_scenario("bent_knee_centered"))
     changed = {line.split(":")[0] for line in differences(damped, centered)}
-    assert changed == {"name", "description", "controller.head_speed_damping.enabled",
-                       "controller.head_speed_damping.damping_ns_per_m",
-                       "controller.head_speed_damping.reference_speed_mps",
-                       "controller.swing_leg_planner.duration_s"}
+    assert changed == {
+        "name", "description",
+        # The damper, the path, the head target and the start.
+        "controller.head_speed_damping.enabled",
+        "controller.head_speed_damping.damping_ns_per_m",
+        "controller.head_speed_damping.reference_speed_mps",
+        "controller.swing_leg_planner.duration_s",
+        "controller.desired_head_height_m",
+        "initial.knee_flexion_rad",
+        # The two swing-knee rules the planner overrides (inert, switched off).
+        "controller.knee_pd.swing_extend", "controller.knee_pd.extend_at_mid_swing",
+        # high_gain's values, rounded.
+        "controller.desired_head_lead_m", "controller.trunk_upright.pitch_rad",
+        "controller.swing_leg_planner.landing_ahead_m",
+        "controller.swing_leg_planner.clearance_m",
+        "controller.swing_leg_planner.reference_speed_mps",
+        "controller.push_off.torque_nm", "controller.swing_ankle_level.toe_up_rad",
+        "controller.swing_ankle_level.max_nm", "joint_pd.gains.knees.kp",
+        "initial.forward_speed_mps"}
     controller = load_scenario("bent_knee_damped").controller
     damper = controller.head_speed_damping
     assert (damper.damping_ns_per_m, damper.reference_speed_mps) == (200.0, 0.35)
     assert controller.swing_leg_planner.duration_s == 0.80
+    assert controller.desired_head_height_m == 1.75
+
+
+def _significant_figures(value: float) -> int:
+    """How many significant decimal figures a value needs (0 for 0)."""
+    if value == 0.0:
+        return 0
+    for figures in range(1, 16):
+        if float(f"{value:.{figures}g}") == value:
+            return figures
+    return 16
+
+
+def _rounded(value: float) -> bool:
+    """Two significant figures, or three of which the last is a 5 (1.75, 0.035)."""
+    figures = _significant_figures(value)
+    return figures <= 2 or (figures == 3 and f"{abs(value):.2e}"[3] == "5")
+
+
+def test_every_free_value_of_the_walker_is_rounded():
+    """The walk resolves none of them finer (docs/lift_walker.md, the +-10 % region)."""
+    scenario = load_scenario("bent_knee_damped")
+    c = scenario.controller
+    gains = scenario.joint_pd.gains
+    free = {
+        "desired_head_lead_m": c.desired_head_lead_m,
+        "desired_head_speed_mps": c.desired_head_speed_mps,
+        "desired_head_height_m": c.desired_head_height_m,
+        "trunk_upright.pitch_rad": c.trunk_upright.pitch_rad,
+        "sole_clip.fraction": c.sole_clip.fraction,
+        "knee_pd.unload_fraction": c.knee_pd.unload_fraction,
+        "swing_leg_planner.duration_s": c.swing_leg_planner.duration_s,
+        "swing_leg_planner.landing_ahead_m": c.swing_leg_planner.landing_ahead_m,
+        "swing_leg_planner.speed_gain_s": c.swing_leg_planner.speed_gain_s,
+        "swing_leg_planner.clearance_m": c.swing_leg_planner.clearance_m,
+        "swing_leg_planner.reference_speed_mps": c.swing_leg_planner.reference_speed_mps,
+        "push_off.torque_nm": c.push_off.torque_nm,
+        "push_off.phase": c.push_off.phase,
+        "swing_ankle_level.kp": c.swing_ankle_level.kp,
+        "swing_ankle_level.max_nm": c.swing_ankle_level.max_nm,
+        "support_knee_spring.stiffness_nm_per_rad": c.support_knee_spring.stiffness_nm_per_rad,
+        "support_knee_spring.flexion_rad": c.support_knee_spring.flexion_rad,
+        "head_speed_damping.damping_ns_per_m": c.head_speed_damping.damping_ns_per_m,
+        "head_speed_damping.reference_speed_mps": c.head_speed_damping.reference_speed_mps,
+        "head_speed_damping.speed_filter_time_constant_s":
+            c.head_speed_damping.speed_filter_time_constant_s,
+        "initial.stance_half_angle_rad": scenario.initial.stance_half_angle_rad,
+        "initial.forward_speed_mps": scenario.initial.forward_speed_mps,
+        "initial.knee_flexion_rad": scenario.initial.knee_flexion_rad,
+    }
+    for group in ("posture", "hips", "knees"):
+        free[f"joint_pd.gains.{group}.kp"] = gains[group].kp
+        free[f"joint_pd.gains.{group}.kd"] = gains[group].kd
+    assert {key: value for key, value in free.items() if not _rounded(value)} == {}
+    assert _rounded(1.75) and _rounded(0.035) and _rounded(300.0) and _rounded(0.0)
+    # high_gain's own values are not all rounded: the check can fail.
+    high_gain = load_scenario("high_gain")
+    assert not _rounded(high_gain.joint_pd.gains["knees"].kp)  # 308.817
+    assert not _rounded(high_gain.controller.swing_ankle_level.max_nm)  # 90.777
+    assert not _rounded(1.76) and not _rounded(0.597)
 
 
 @pytest.mark.slow
-def test_the_waist_rises_with_kz_and_the_paper_gain_walks_in_the_paper_band():
-    low, low_row = _walk("bent_knee_damped", 700.0)
-    paper, paper_row = _walk("bent_knee_damped", 1100.0)
-    high, high_row = _walk("bent_knee_damped", 1500.0)
-    assert not (low.summary["fell"] or paper.summary["fell"] or high.summary["fell"])
-    # The lift sets the support knee's bend: 0.27 rad straighter, 3.1 cm higher.
-    assert low_row["mean_knee_flexion_rad"] - paper_row["mean_knee_flexion_rad"] > 0.1
-    assert paper_row["mean_knee_flexion_rad"] - high_row["mean_knee_flexion_rad"] > 0.05
-    assert high_row["mean_waist_height_m"] - low_row["mean_waist_height_m"] > 0.02
-    # At the paper's gain (and above it) the step and the speed are the paper's.
-    for row in (paper_row, high_row):
-        assert PAPER_STEP_BAND_M[0] < row["mean_step_length_m"] < PAPER_STEP_BAND_M[1]
-        assert PAPER_SPEED_BAND_KMH[0] < row["mean_speed_kmh"] < PAPER_SPEED_BAND_KMH[1]
-    for result in (paper, high):
-        lengths = np.asarray(result.summary["step_lengths_m"])
-        assert len(lengths) >= 6 and np.all((lengths > 0.35) & (lengths < 0.55))
-        assert np.ptp(lengths[1:]) < 0.1
-    # Without the damper (and at the 0.75 s path) the lowest gain steps backward and limps.
+def test_the_waist_rises_with_kz_and_the_paper_gains_walk_in_the_paper_band():
+    walks = {kz: _walk("bent_knee_damped", kz) for kz in (700.0, 950.0, 1100.0, 1500.0)}
+    assert not any(result.summary["fell"] for result, _ in walks.values())
+    rows = {kz: row for kz, (_, row) in walks.items()}
+    # The lift sets the support knee's bend: straighter and higher at every gain.
+    waists = [rows[kz]["mean_waist_height_m"] for kz in sorted(rows)]
+    knees = [rows[kz]["mean_knee_flexion_rad"] for kz in sorted(rows)]
+    assert np.all(np.diff(waists) > 0) and np.all(np.diff(knees) < 0)
+    assert rows[1500.0]["mean_waist_height_m"] - rows[700.0]["mean_waist_height_m"] > 0.01
+    assert rows[700.0]["mean_knee_flexion_rad"] - rows[1100.0]["mean_knee_flexion_rad"] > 0.08
+    assert rows[1100.0]["mean_knee_flexion_rad"] - rows[1500.0]["mean_knee_flexion_rad"] > 0.05
+    # At the paper's gains (950 and 1100) and above, the paper's step and speed, no limp.
+    for kz in (950.0, 1100.0, 1500.0):
+        assert PAPER_STEP_BAND_M[0] < rows[kz]["mean_step_length_m"] < PAPER_STEP_BAND_M[1]
+        assert PAPER_SPEED_BAND_KMH[0] < rows[kz]["mean_speed_kmh"] < PAPER_SPEED_BAND_KMH[1]
+        lengths = np.asarray(walks[kz][0].summary["step_lengths_m"])
+        assert len(lengths) >= 6 and np.all((lengths > 0.4) & (lengths < 0.5))
+        assert np.ptp(lengths[1:]) < 0.05
+    # Without the damper, the path, the head target and the bent start (bent_knee_centered),
+    # the lowest gain steps backward and limps.
     undamped, _ = _walk("bent_knee_centered", 700.0)
     lengths = np.asarray(undamped.summary["step_lengths_m"])
     assert lengths.min() < 0.0 and np.ptp(lengths) > 0.5
