@@ -22,8 +22,11 @@ from pathlib import Path
 
 import numpy as np
 
-# The walks: scenario name -> simulated seconds.
-GOLDEN_WALKS = {"default": 2.0, "paper_exact": 2.0, "paper_contact": 2.0}
+# The walks: scenario name -> simulated seconds. `compensated` is the default
+# until 18 December 2026 (high_gain with the DRM monitor), kept so that the
+# old walker keeps its bit-for-bit guard: its references are the old
+# default's, unchanged.
+GOLDEN_WALKS = {"default": 2.0, "compensated": 2.0, "paper_exact": 2.0, "paper_contact": 2.0}
 # The logged series whose bytes are hashed (logger names of WalkingHandles.loggers).
 GOLDEN_LOGS = ("state", "gait_vector", "actuation", "net_actuation")
 REFERENCE_FILE = Path(__file__).with_name("golden") / "walks.json"

@@ -244,9 +244,21 @@ def test_box_stays_put_when_friction_exceeds_the_slope():
     assert abs(_downhill_distance(plant, box, context, slope) - s0) < 1e-3
 
 
+def _sole_points_W(plant, humanoid, context, side):
+    foot = plant.GetBodyByName(f"{side}_foot", humanoid.model_instance)
+    return plant.CalcPointsPositions(
+        context, foot.body_frame(), np.column_stack([humanoid.p_FootHeel, humanoid.p_FootToe]),
+        plant.world_frame())
+
+
+# compensated (the default until 18 December 2026) starts with straight knees, both soles
+# on the ground; default (bent_knee_damped) starts with the knees bent 0.3 rad, and as the
+# thigh (0.38 m) and shank (0.40 m) differ, its rear (swing) sole starts 1.2 mm above the
+# ground, parallel to it. On the slope each start keeps its flat placement.
+@pytest.mark.parametrize("name", ["compensated", "default"])
 @pytest.mark.parametrize("slope", [-0.08, 0.08])
-def test_walker_starts_flat_on_the_slope_with_the_trunk_upright(slope):
-    scenario = load_scenario("default")
+def test_walker_starts_flat_on_the_slope_with_the_trunk_upright(slope, name):
+    scenario = load_scenario(name)
     scenario.drm_monitor.enabled = False
     flat_diagram, flat = build_walking_diagram(scenario)
     sloped = dataclasses.replace(scenario, ground_slope_rad=slope)
@@ -254,18 +266,23 @@ def test_walker_starts_flat_on_the_slope_with_the_trunk_upright(slope):
     plant, humanoid = handles.plant, handles.humanoid
     context = plant.CreateDefaultContext()
     plant.SetPositionsAndVelocities(context, humanoid.model_instance, handles.initial_state)
-    normal = ground_pose(slope).rotation().matrix()[:, 2]
-    for side in ("left", "right"):
-        foot = plant.GetBodyByName(f"{side}_foot", humanoid.model_instance)
-        p = plant.CalcPointsPositions(
-            context, foot.body_frame(), np.column_stack([humanoid.p_FootHeel, humanoid.p_FootToe]),
-            plant.world_frame())
-        # Heel and toe of both feet on the sloped plane (distance 0).
-        np.testing.assert_allclose(normal @ p, 0.0, atol=1e-9)
-    pitch = plant.GetJointByName("base_pitch", humanoid.model_instance)
     flat_context = flat.plant.CreateDefaultContext()
     flat.plant.SetPositionsAndVelocities(flat_context, flat.humanoid.model_instance,
                                          flat.initial_state)
+    normal = ground_pose(slope).rotation().matrix()[:, 2]
+    support = scenario.gait.initial_support_side
+    for side in ("left", "right"):
+        p = _sole_points_W(plant, humanoid, context, side)
+        height_flat = _sole_points_W(flat.plant, flat.humanoid, flat_context, side)[2]
+        # Heel and toe at the same height above the flat ground (flat soles) ...
+        assert height_flat[0] == pytest.approx(height_flat[1], abs=1e-12)
+        if side == support or name == "compensated":
+            assert height_flat == pytest.approx([0.0, 0.0], abs=1e-12)
+        else:
+            assert height_flat == pytest.approx([1.19e-3, 1.19e-3], abs=0.01e-3)
+        # ... and at the same distance above the sloped plane: the support sole on it.
+        np.testing.assert_allclose(normal @ p, height_flat, atol=1e-9)
+    pitch = plant.GetJointByName("base_pitch", humanoid.model_instance)
     assert pitch.get_angle(context) == pytest.approx(
         flat.plant.GetJointByName("base_pitch").get_angle(flat_context), abs=1e-12)
     assert ground_height(1.0, slope) == pytest.approx(math.tan(slope))

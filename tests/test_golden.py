@@ -1,4 +1,4 @@
-"""Golden walks: the logged arrays of three short walks, bit for bit.
+"""Golden walks: the logged arrays of four short walks, bit for bit.
 
 See ``tests/golden_walks.py`` for what is compared and how to update the
 references when a change is meant to change the walks.
@@ -15,8 +15,9 @@ from golden_walks import (
 # over 2 s the final state is compared to this tolerance (radians, metres
 # and their rates) when this Drake version has no hashes of its own.
 # Measured between Drake 1.51.1 and 1.58.0 (tests/golden_walks.py prints it):
-# largest final-state difference 4.2e-13 (default), 2.3e-12 (paper_exact),
-# 1.3e-11 (paper_contact); the tolerance leaves a factor of about 80. A
+# largest final-state difference 7.2e-13 (default, bent_knee_damped's walk),
+# 4.2e-13 (compensated, the default until 18 December 2026), 2.3e-12
+# (paper_exact), 1.3e-11 (paper_contact); the tolerance leaves a factor of about 80. A
 # release that moves a walk by more changes it beyond rounding: give it its
 # own references (docs/versions.md).
 CROSS_VERSION_ATOL = 1e-9
@@ -49,7 +50,7 @@ def test_golden_walk_is_unchanged(name, references):
 
 
 def test_golden_walks_differ_from_each_other(references):
-    # The three walks are three different controllers: a golden test whose
+    # The walks are different controllers: a golden test whose
     # walks coincided would not guard what it claims to.
     any_version = next(iter(references.values()))
     digests = {any_version[name]["sha256"]["state"] for name in GOLDEN_WALKS}

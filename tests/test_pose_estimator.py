@@ -388,7 +388,8 @@ def test_noise_is_not_amplified(humanoid_plant):
     assert rms(p_cam) > 0.0015 and rms(w_cam) > 0.003  # the noise is there (sqrt(3) std)
 
 
-# Physics of short walks (the default walker, high_gain = default without the DRM monitor).
+# Physics of short walks (high_gain: compensated, the default walker until 18 December 2026,
+# without the DRM monitor).
 
 def _walk_errors(text, duration_s):
     """(estimate, sensor) position / angle errors against the plant's true X_HR every 3 ms."""

@@ -31,10 +31,11 @@ def test_the_variants_are_layers_of_high_gain():
         lines = [line for line in text.splitlines() if line.startswith("base:")]
         bases[name] = lines[0].split(":", 1)[1].strip() if lines else None
     assert bases == {
-        "default": "high_gain", "middle_gain": "high_gain", "low_gain": "high_gain",
+        "default": "bent_knee_damped", "compensated": "high_gain",
+        "middle_gain": "high_gain", "low_gain": "high_gain",
         "lagged_contact": "high_gain", "paper_contact": "lagged_contact",
         "cycle_candidate": "high_gain", "short_steps": "high_gain",
-        "camera_60hz": "default", "bent_knee_spring": "high_gain",
+        "camera_60hz": "compensated", "bent_knee_spring": "high_gain",
         "bent_knee_paced": "bent_knee_spring", "bent_knee_centered": "bent_knee_paced",
         "bent_knee_damped": "bent_knee_centered", "bent_knee_damped_camera": "bent_knee_damped",
         "high_gain": None,

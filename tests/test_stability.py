@@ -7,9 +7,10 @@ oscillator simulated in Drake (multipliers exp(lambda T)). The walker's map is
 checked for what the section relies on: the gait-state memory and the
 controller's exchange memory are reset at the exchange (so they are not
 coordinates), a restored section state replays the walk bit for bit, and
-writing the section coordinates back gives the same plant state. The long
-check on the default walker (the multipliers against a halved perturbation)
-is a study: docs/stability.md.
+writing the section coordinates back gives the same plant state (on the
+default walker, bent_knee_damped since 18 December 2026). The long check on
+the walker that was the default before, compensated (the multipliers against
+a halved perturbation), is a study: docs/stability.md.
 """
 
 import cmath

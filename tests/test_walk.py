@@ -133,7 +133,7 @@ def test_swing_sole_is_held_toward_its_pitch_in_the_air(short_steps_walk):
     """swing_ankle_level in the loop: during the first swing, once the foot is clearly in
     the air, the sole's world pitch is near -swing_ankle_level.toe_up_rad (the ankle damping alone
     would keep it at its lift-off angle, pitched with the knee). Checked on short_steps,
-    whose slow swing stays within the term's torque limit; in the default's faster swing
+    whose slow swing stays within the term's torque limit; in high_gain's faster swing
     the term saturates and the sole pitches up to ~0.14 rad toe-up (docs/studies.md)."""
     scenario, _, handles, _, logs = short_steps_walk
     c = scenario.controller
@@ -269,10 +269,11 @@ def _walk(name, duration_s):
 @pytest.mark.slow
 def test_paper_law_alone_falls_and_the_augmented_law_walks():
     """Two headline facts (README, docs/walking.md), as physics: eq. 30-33 alone falls
-    within 2 s (the pelvis sinks below its threshold); the default scenario
-    walks 6 s without falling, forward, with steps within 15 % of the
-    paper's 0.43 m (measured: 0.32-0.42 m, mean 0.399 m, 2.25 km/h); the
-    previous default, without the swing-foot path, takes its 0.15 m steps."""
+    within 2 s (the pelvis sinks below its threshold); high_gain (compensated, the
+    default until 18 December 2026, without the monitor) walks 6 s without
+    falling, forward, with steps within 15 % of the paper's 0.43 m (measured:
+    0.32-0.42 m, mean 0.399 m, 2.25 km/h); short_steps, the default before it,
+    without the swing-foot path, takes its 0.15 m steps."""
     code, paper = _walk("paper_exact", 3.0)
     assert code == 0 and paper["fell"] and paper["fell_at_s"] < 2.0, paper["fall_reason"]
     code, default = _walk("high_gain", 6.0)

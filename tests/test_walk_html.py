@@ -146,12 +146,21 @@ def test_the_whole_robot_is_in_frame(browser_shots, name, tmp_path):
 
 
 def test_the_camera_moves_with_the_walker(browser_shots, walk):
-    # The camera moved forward (three.js x = world x) as far as the smoothed pelvis did.
+    # The camera moved forward (three.js x = world x) as far as the smoothed pelvis did,
+    # between the first and the last recorded 30 fps frame (the log ends at 1.998 s, the
+    # recording at its frame 59, 1.967 s): the track's keys there, as add_camera_track
+    # writes them (float32 in the page).
+    from pydrake.geometry import MeshcatAnimation
+
     data = np.load(walk / "walk.npz")
-    track = camera_track(data["t"], data["waist_W"][:, 0])
+    t = data["t"]
+    track = camera_track(t, data["waist_W"][:, 0])
+    animation = MeshcatAnimation(frames_per_second=30.0)
+    frames = np.array([animation.frame(float(t[0])), animation.frame(float(t[-1]))])
+    keys = np.interp(np.clip(frames / 30.0, t[0], t[-1]), t, track)
     shots = browser_shots["shots"]
     moved = shots["end"]["camera_x"] - shots["start"]["camera_x"]
-    assert moved == pytest.approx(track[-1] - track[0], abs=0.02)
+    assert moved == pytest.approx(keys[1] - keys[0], abs=1e-5)
     assert moved > 0.5
 
 
