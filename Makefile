@@ -61,6 +61,8 @@ fourlink: $(STAMP)
 model: $(STAMP)
 	$(BIN)/vls-model --out out/model --force
 
+# The default walker at the paper's three gains, Kz = 1100 / 950 / 900 (vls-gains --base default;
+# docs/drm.md); the old walker's: vls-gains --scenarios high_gain,middle_gain,low_gain.
 gains: $(STAMP)
 	$(BIN)/vls-gains --duration 15 --out out/gains --force
 

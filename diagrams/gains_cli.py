@@ -1,16 +1,27 @@
 """`vls-gains`: DRM along the walk for the paper's three gains (paper section 5, Figs. 13-17).
 
     vls-gains --duration S --out DIR [--force] [--jobs N | --scheduler ADDRESS] [--transient-steps K]
-              [--scenarios high_gain,middle_gain,low_gain]
+              [--base SCENARIO | --scenarios LIST]
 
-Runs the high (Kp = diag[20, 290, 1100]), middle (diag[20, 290, 950]) and low
-(diag[20, 290, 900]) gain scenarios, each in its own process on the project's
-Dask engine (diagrams/engine.py: a LocalCluster of ``--jobs`` worker
-processes, default min(3, CPUs), or ``--scheduler ADDRESS``, an existing Dask
-cluster; the runs are independent), with the DRM
-monitor (:mod:`systems.drm_monitor`) sampling every 3 ms, and writes into DIR:
+Runs one scenario (``--base``, default ``default``) at the paper's three
+lifting gains, the high (Kp = diag[20, 290, 1100]), middle (diag[20, 290, 950])
+and low (diag[20, 290, 900]) gain: the base's ``controller.kp[2]`` (Kz) set to
+1100, 950 and 900 N/m (:data:`PAPER_GAINS`), every other value the base's, the
+runs labelled ``high_gain``, ``middle_gain`` and ``low_gain``. Or, with
+``--scenarios LIST`` (comma-separated names or YAML files, instead of
+``--base``), runs those scenarios as they are, each labelled by
+:func:`scenario_label`: ``--scenarios high_gain,middle_gain,low_gain`` is the
+walker that was the default until 18 December 2026 (``compensated``) at its
+three gain scenarios. Each run goes in its own process on the project's Dask
+engine (diagrams/engine.py: a LocalCluster of ``--jobs`` worker processes,
+default min(3, CPUs), or ``--scheduler ADDRESS``, an existing Dask cluster;
+the runs are independent; a worker builds its scenario from a small value,
+the scenario's name and the Kz), with the DRM monitor
+(:mod:`systems.drm_monitor`) sampling every 3 ms, and writes into DIR:
 
-- ``gains.json``: per gain ``fell``, ``fell_at_s``, ``duration_s``, ``steps``,
+- ``gains.json``: ``base`` (the ``--base`` scenario, ``null`` with
+  ``--scenarios``) and per gain ``scenario`` (the scenario it ran), ``kp``
+  (the gains it ran with), ``fell``, ``fell_at_s``, ``duration_s``, ``steps``,
   ``mean_step_length_m``, ``mean_speed_kmh`` (the definitions of ``vls-walk``),
   ``drmsi`` and ``rmsi`` (``mean``, ``min``, ``max`` after the transient),
   ``drmsi_mean_step_range`` and ``rmsi_mean_step_range`` (mean over the steps
@@ -35,8 +46,8 @@ that exchange. A run with fewer exchanges uses all its samples and says so
 (``transient_removed: false``).
 
 Bad input prints one ``error: ...`` line and exits with status 2, before any
-walk (the scenarios, the duration's log memory and the output folder are all
-checked first); the output folder follows diagrams/output.py (built in a
+walk (the scenarios, ``--base`` with ``--scenarios``, the duration's log
+memory and the output folder are all checked first); the output folder follows diagrams/output.py (built in a
 temporary sibling and renamed at the end, so it is either complete or
 untouched; ``--force`` replaces only a folder this project wrote). A gain
 that falls is a result (``fell: true``). Ctrl-C or SIGTERM cancels the walks
@@ -61,9 +72,14 @@ from diagrams.cli import (
     INTERRUPTED_EXIT_STATUS, OneLineArgumentParser, StopRequests, exit_on_interrupt, quiet_drake_notices)
 from diagrams.output import OutputError, prepare_output
 
-__all__ = ["main", "run_gain", "gain_statistics", "GAIN_SCENARIOS", "FIGURE_FILES"]
+__all__ = ["main", "run_gain", "gain_statistics", "gain_runs", "GAIN_SCENARIOS", "PAPER_GAINS",
+           "FIGURE_FILES"]
 
 GAIN_SCENARIOS = ("high_gain", "middle_gain", "low_gain")
+# The paper's three lifting gains (section 5): label -> Kz = Kp[2] [N/m]
+# (Kp = diag[20, 290, Kz]); --base runs its scenario at each.
+PAPER_GAINS = {"high_gain": 1100.0, "middle_gain": 950.0, "low_gain": 900.0}
+DEFAULT_BASE = "default"
 GAIN_COLORS = {"high_gain": "tab:red", "middle_gain": "tab:green", "low_gain": "tab:blue"}
 ZOOM_CENTRE_S = 13.5
 ZOOM_HALF_WIDTH_S = 1.0
@@ -159,15 +175,29 @@ def scenario_label(name_or_file: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]", "_", stem) or "scenario"
 
 
-def run_gain(name: str, duration_s: float) -> dict:
-    """Simulates one scenario (a name or a YAML file) with the DRM monitor;
-    returns plain arrays (picklable), named by :func:`scenario_label`."""
-    from diagrams.analysis import step_metrics
-    from diagrams.scenario import load_scenario
-    from diagrams.simulate import simulate_walk
+def gain_scenario(name: str, kz: float | None = None):
+    """The scenario of one run: ``name`` (a name or a YAML file) loaded, with
+    its lifting gain ``controller.kp[2]`` set to ``kz`` when given (validated)
+    and the DRM monitor on. Raises ScenarioError naming the file and key."""
+    from diagrams.scenario import load_scenario, validate_scenario
 
     scenario = load_scenario(name)
+    if kz is not None:
+        kp = list(scenario.controller.kp)
+        kp[2] = float(kz)
+        scenario.controller.kp = kp
     scenario.drm_monitor.enabled = True
+    return validate_scenario(scenario)
+
+
+def run_gain(name: str, duration_s: float, kz: float | None = None, label: str | None = None) -> dict:
+    """Simulates one scenario (a name or a YAML file; its Kz = ``controller.kp[2]``
+    set to ``kz`` when given) with the DRM monitor; returns plain arrays
+    (picklable), named ``label`` (default :func:`scenario_label` of ``name``)."""
+    from diagrams.analysis import step_metrics
+    from diagrams.simulate import simulate_walk
+
+    scenario = gain_scenario(name, kz)
     walk = simulate_walk(scenario, duration_s)
     if walk.stopped == "KeyboardInterrupt":
         raise KeyboardInterrupt
@@ -216,7 +246,7 @@ def run_gain(name: str, duration_s: float) -> dict:
         snapshots.append(_snapshot(plant, scratch, humanoid, monitor.evaluator, side,
                                    bool(toe[k]), t[k], phase))
     return {
-        "name": scenario_label(name),
+        "name": label or scenario_label(name),
         "scenario": name,
         "kp": list(scenario.controller.kp),
         "t": t, "drm": drm, "names": names, "gait": gait,
@@ -268,6 +298,7 @@ def gain_statistics(run: dict, transient_steps: int) -> dict:
         ranges_rmsi.append(float(np.ptp(rmsi[a:b])))
     lengths = run["step_lengths_m"]
     return {
+        "scenario": run["scenario"],
         "kp": run["kp"],
         "fell": run["fell"],
         "fell_at_s": run["fell_at_s"],
@@ -398,7 +429,8 @@ def _snapshot_figure(path: Path, run: dict, letter: str, scale: float) -> None:
         ax.grid(alpha=0.3)
     if not snapshots:
         axes[0].text(0.5, 0.5, "no samples", ha="center", transform=axes[0].transAxes)
-    fig.suptitle(f"Fig. 13({letter}) {run['name']}: DRM ellipsoids at the joints "
+    name = run["name"] if run["name"] == scenario_label(run["scenario"]) else f"{run['name']} ({run['scenario']})"
+    fig.suptitle(f"Fig. 13({letter}) {name}: DRM ellipsoids at the joints "
                  f"(drawn {scale:.3g} m per (m/s^2)/(N m) x100; support leg dark)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -406,11 +438,12 @@ def _snapshot_figure(path: Path, run: dict, letter: str, scale: float) -> None:
 
 
 def write_outputs(folder: Path, runs: list[dict], *, duration_s: float, transient_steps: int,
-                  letters=None, not_finished=()) -> dict:
+                  letters=None, not_finished=(), base: str | None = None) -> dict:
     """gains.json, the figures and the npz logs into ``folder``; returns the JSON dict.
 
     letters: Fig. 13's panel letter of each run (default a, b, c in order);
-    not_finished: the gains an interrupt stopped (recorded in gains.json).
+    not_finished: the gains an interrupt stopped (recorded in gains.json);
+    base: the scenario run at the paper's gains (``--base``; None: explicit scenarios).
     """
     import matplotlib
 
@@ -418,13 +451,16 @@ def write_outputs(folder: Path, runs: list[dict], *, duration_s: float, transien
     files = {}
     until = (0.0, min(PLOT_UNTIL_S, max(duration_s, 1e-3)))
     zoom = _zoom_window(duration_s)
-    _time_series_figure(folder / FIGURE_FILES["fig14"], runs, "drmsi", "DRMSI along the walk (paper Fig. 14)", until)
-    _time_series_figure(folder / FIGURE_FILES["fig15"], runs, "rmsi", "RMSI along the walk (paper Fig. 15)", until)
+    of = f" of {base}" if base else ""
+    _time_series_figure(folder / FIGURE_FILES["fig14"], runs, "drmsi", f"DRMSI along the walk{of} (paper Fig. 14)",
+                        until)
+    _time_series_figure(folder / FIGURE_FILES["fig15"], runs, "rmsi", f"RMSI along the walk{of} (paper Fig. 15)",
+                        until)
     _time_series_figure(folder / FIGURE_FILES["fig16"], runs, "drmsi",
-                        f"DRMSI, {zoom[0]:.1f} to {zoom[1]:.1f} s (paper Fig. 16; shaded: support toe pivot)",
+                        f"DRMSI{of}, {zoom[0]:.1f} to {zoom[1]:.1f} s (paper Fig. 16; shaded: support toe pivot)",
                         zoom, shade_toe_pivot=True)
     _time_series_figure(folder / FIGURE_FILES["fig17"], runs, "rmsi",
-                        f"RMSI, {zoom[0]:.1f} to {zoom[1]:.1f} s (paper Fig. 17; shaded: support toe pivot)",
+                        f"RMSI{of}, {zoom[0]:.1f} to {zoom[1]:.1f} s (paper Fig. 17; shaded: support toe pivot)",
                         zoom, shade_toe_pivot=True)
     files.update(FIGURE_FILES)
     scale = snapshot_drawing_scale(runs)
@@ -436,6 +472,7 @@ def write_outputs(folder: Path, runs: list[dict], *, duration_s: float, transien
                             drm_vector_names=np.array(run["names"]), gait_vector=run["gait"],
                             waist_z=run["waist_z"])
     summary = {
+        "base": base,
         "duration_s": duration_s,
         "transient": {"steps": transient_steps,
                       "definition": "statistics after the transient_steps-th leg exchange; "
@@ -455,7 +492,9 @@ def write_outputs(folder: Path, runs: list[dict], *, duration_s: float, transien
 def _parser() -> OneLineArgumentParser:
     parser = OneLineArgumentParser(
         prog="vls-gains",
-        description="DRM along the walk for the paper's high, middle and low gains (Figs. 13-17).")
+        description="DRM along the walk for the paper's high, middle and low gains (Figs. 13-17): "
+                    "one scenario (--base) at Kz = Kp[2] = 1100, 950 and 900 N/m, or the scenarios "
+                    "of --scenarios as they are.")
     parser.add_argument("--duration", type=float, required=True, help="simulated time per gain [s]")
     parser.add_argument("--out", required=True, help="output folder")
     parser.add_argument("--force", action="store_true",
@@ -467,22 +506,26 @@ def _parser() -> OneLineArgumentParser:
                         help="run on an existing Dask scheduler, tcp://HOST:PORT (docs/sweep.md)")
     parser.add_argument("--transient-steps", type=int, default=5,
                         help="leg exchanges removed as the transient before statistics (default 5)")
-    parser.add_argument("--scenarios", default=",".join(GAIN_SCENARIOS),
-                        help="comma-separated scenario names or YAML files (default: "
-                             "high_gain,middle_gain,low_gain); files are named after each stem")
+    which = parser.add_mutually_exclusive_group()
+    which.add_argument("--base", default=None,
+                       help=f"the scenario (a name or a YAML file) run at the paper's three gains, its "
+                            f"controller.kp[2] set to 1100 / 950 / 900 N/m, labelled high_gain / "
+                            f"middle_gain / low_gain (default: {DEFAULT_BASE}, the shipped default walker)")
+    which.add_argument("--scenarios", default=None,
+                       help="instead of --base: comma-separated scenario names or YAML files, run as "
+                            "they are, each named after its name or file stem (the walker that was "
+                            "the default until 18 December 2026: high_gain,middle_gain,low_gain)")
     return parser
 
 
-def _check_args(args):
-    """Every check before any walk: returns (scenario names, prepared output)."""
-    from diagrams.scenario import check_walk_duration, load_scenario
-
-    if not (math.isfinite(args.duration) and args.duration > 0):
-        raise ValueError(f"--duration must be a positive number of seconds, got {args.duration:g}")
-    if args.jobs is not None and args.jobs < 1:
-        raise ValueError(f"--jobs must be >= 1, got {args.jobs}")
-    if args.transient_steps < 0:
-        raise ValueError(f"--transient-steps must be >= 0, got {args.transient_steps}")
+def gain_runs(args) -> list[dict]:
+    """The runs asked for, as small picklable values: [{"label", "scenario", "kz"}]
+    (``kz`` None: the scenario's own gains)."""
+    if args.scenarios is None:
+        base = args.base if args.base is not None else DEFAULT_BASE
+        if not base.strip():
+            raise ValueError("--base names no scenario")
+        return [{"label": label, "scenario": base, "kz": kz} for label, kz in PAPER_GAINS.items()]
     names = [n.strip() for n in args.scenarios.split(",") if n.strip()]
     if not names:
         raise ValueError("--scenarios names no scenario")
@@ -491,21 +534,35 @@ def _check_args(args):
     labels = [scenario_label(n) for n in names]
     if len(set(labels)) != len(labels):
         raise ValueError(f"--scenarios: two scenarios would write the same files ({', '.join(labels)})")
-    for name in names:
-        scenario = load_scenario(name)  # ScenarioError names the file and key
-        scenario.drm_monitor.enabled = True
+    return [{"label": label, "scenario": name, "kz": None} for label, name in zip(labels, names)]
+
+
+def _check_args(args):
+    """Every check before any walk: returns (the runs of :func:`gain_runs`, prepared output)."""
+    from diagrams.scenario import check_walk_duration
+
+    if not (math.isfinite(args.duration) and args.duration > 0):
+        raise ValueError(f"--duration must be a positive number of seconds, got {args.duration:g}")
+    if args.jobs is not None and args.jobs < 1:
+        raise ValueError(f"--jobs must be >= 1, got {args.jobs}")
+    if args.transient_steps < 0:
+        raise ValueError(f"--transient-steps must be >= 0, got {args.transient_steps}")
+    runs = gain_runs(args)
+    for run in runs:
+        scenario = gain_scenario(run["scenario"], run["kz"])  # ScenarioError names the file and key
         check_walk_duration(scenario, args.duration, option="--duration")
     output = prepare_output(args.out, force=args.force, program="vls-gains")
-    return names, output
+    return runs, output
 
 
 def _run_gain_task(payload: dict) -> dict:
-    """The engine's task (diagrams/engine.py), in a worker: {"name", "duration_s"} -> run_gain's result."""
+    """The engine's task (diagrams/engine.py), in a worker: {"label", "scenario", "kz",
+    "duration_s"} -> run_gain's result (the worker loads the scenario itself)."""
     quiet_drake_notices()
-    return run_gain(payload["name"], payload["duration_s"])
+    return run_gain(payload["scenario"], payload["duration_s"], kz=payload["kz"], label=payload["label"])
 
 
-def _run_all(names, duration_s: float, engine, runs: dict, poll) -> None:
+def _run_all(specs, duration_s: float, engine, runs: dict, poll) -> None:
     """Runs every scenario on the engine, filling ``runs`` as they finish.
 
     The engine's local worker processes ignore SIGINT: a Ctrl-C reaching the
@@ -513,12 +570,12 @@ def _run_all(names, duration_s: float, engine, runs: dict, poll) -> None:
     pending and closes the cluster (the workers end with it). poll: the
     engine's stop check while it waits (StopRequests.raise_if_requested).
     """
-    payloads = [{"name": name, "duration_s": duration_s} for name in names]
+    payloads = [{**spec, "duration_s": duration_s} for spec in specs]
     for result in engine.map_unordered(_run_gain_task, payloads, key_prefix="vls-gain", poll=poll):
         if result.error:
-            raise RuntimeError(f"{result.payload['name']}: {result.error}")
+            raise RuntimeError(f"{result.payload['label']}: {result.error}")
         run = result.value
-        runs[result.payload["name"]] = run  # by the name asked for (run["name"] is its label)
+        runs[result.payload["label"]] = run
         outcome = (f"fell at {run['fell_at_s']:.2f} s" if run["fell"]
                    else f"FAILED at {run['duration_s']:.2f} s ({run['failure']})" if run["failure"]
                    else f"walked {run['duration_s']:.2f} s")
@@ -532,7 +589,7 @@ def main(argv=None) -> int:
     from diagrams.scenario import ScenarioError
 
     try:
-        names, output = _check_args(args)
+        specs, output = _check_args(args)
     except (ValueError, ScenarioError) as e:  # OutputError is a ValueError
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -540,9 +597,10 @@ def main(argv=None) -> int:
 
     if args.scheduler is None:
         jobs = args.jobs if args.jobs is not None else min(3, default_worker_count())
-        engine = Engine(workers=min(jobs, len(names)))
+        engine = Engine(workers=min(jobs, len(specs)))
     else:
         engine = Engine(scheduler=args.scheduler)
+    base = specs[0]["scenario"] if args.scenarios is None else None
     wall0 = time.perf_counter()
     runs = {}
     # A Ctrl-C (or SIGTERM) raises KeyboardInterrupt at once, and is also
@@ -558,9 +616,10 @@ def main(argv=None) -> int:
         try:
             where = (f"{engine.worker_count()} worker process(es)" if engine.is_local
                      else f"the Dask scheduler at {args.scheduler}")
-            print(f"vls-gains: {', '.join(names)} for {args.duration:g} s each on {where}",
-                  flush=True)
-            _run_all(names, args.duration, engine, runs, poll=stop.raise_if_requested)
+            what = (", ".join(spec["label"] for spec in specs) if base is None else
+                    f"{base} at " + ", ".join(f"{s['label']} (Kz {s['kz']:g})" for s in specs))
+            print(f"vls-gains: {what} for {args.duration:g} s each on {where}", flush=True)
+            _run_all(specs, args.duration, engine, runs, poll=stop.raise_if_requested)
             interrupted = False
         except KeyboardInterrupt:
             engine.close(abort=True)  # end the workers now
@@ -572,12 +631,13 @@ def main(argv=None) -> int:
             raise
         else:
             engine.close()
-        finished = [name for name in names if name in runs]
+        labels = [spec["label"] for spec in specs]
+        finished = [label for label in labels if label in runs]
         summary = write_outputs(
-            stage, [runs[name] for name in finished], duration_s=args.duration,
+            stage, [runs[label] for label in finished], duration_s=args.duration,
             transient_steps=args.transient_steps,
-            letters=[_FIG13_LETTERS[names.index(name)] for name in finished],
-            not_finished=[name for name in names if name not in runs])
+            letters=[_FIG13_LETTERS[labels.index(label)] for label in finished],
+            not_finished=[label for label in labels if label not in runs], base=base)
     if interrupted:
         print(f"error: interrupted; the finished walks ({', '.join(finished)}) are written to "
               f"{args.out}", file=sys.stderr)

@@ -133,6 +133,11 @@ CATALOGUE = [
      "the same files"),
     ("vls-gains", ["--duration", "1", "--scenarios", "high_gain,high_gain", "--out", "run"], "repeats"),
     ("vls-gains", ["--duration", "1", "--jobs", "0", "--out", "run"], "--jobs"),
+    ("vls-gains", ["--duration", "1", "--base", "no_such_scenario", "--out", "run"],
+     "unknown scenario 'no_such_scenario'"),
+    ("vls-gains", ["--duration", "1", "--base", "knee_kp.yaml", "--out", "run"], "joint_pd.gains.knees.kp"),
+    ("vls-gains", ["--duration", "1", "--base", "default", "--scenarios", "high_gain", "--out", "run"],
+     "not allowed with argument --base"),
     # ---- vls-fourlink: bounds, memory
     ("vls-fourlink", ["--out", "run", "--resolution", "0.01"], "GiB"),
     ("vls-fourlink", ["--out", "run", "--resolution", "0"], "--resolution"),
