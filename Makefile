@@ -79,8 +79,9 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_monitor.py
 	$(BIN)/python benchmarks/bench_sweep.py
 
-# The gait atlas of the default walker (docs/sweep.md): the five studies' full grids, 15 s runs,
-# on high_gain (the default without the DRM monitor, which only observes).
+# The gait atlas of the old default walker (docs/sweep.md): the five studies' full grids, 15 s runs,
+# on high_gain (compensated, the default until 18 December 2026, without the DRM monitor, which
+# only observes).
 atlas: $(STAMP)
 	$(BIN)/vls-sweep --base high_gain --study gains --duration 15 --out out/atlas/gains --force
 	$(BIN)/vls-sweep --base high_gain --study camera --duration 15 --out out/atlas/camera --force
