@@ -30,11 +30,14 @@
 # Measured at these values (30 s, s18 n_kz, n_cam, n_push; the doc's last
 # section): Kz = 700-1500 (9 values) walk in the paper's band, the waist
 # 0.811 -> 0.825 m; the camera layer walks 60 s at Kz 900 / 950 / 1100;
-# 15 N s pushes forward and back at four phases are survived. Not the
-# default walker.
+# 15 N s pushes forward and back at four phases are survived. The default
+# walker (default.yaml: this scenario with the DRM monitor) since 18
+# December 2026. The bent-knee start leaves the rear sole 1.2 mm above the
+# ground at t = 0 (thigh 0.38 m, shank 0.40 m: the two legs' heights differ
+# once the knees bend); not corrected (it would change every walk above).
 base: bent_knee_centered
 name: bent_knee_damped
-description: "augmented VLS, Kp = diag[20, 290, 1100], no gravity compensation, a bent support-knee spring, a 0.8 s paced swing with a Raibert speed gain of 0.2 s, a 200 N s/m head speed damper about 0.35 m/s, the head target at 1.75 m (exploratory)"
+description: "augmented VLS, Kp = diag[20, 290, 1100], no gravity compensation, a bent support-knee spring, a 0.8 s paced swing with a Raibert speed gain of 0.2 s, a 200 N s/m head speed damper about 0.35 m/s, the head target at 1.75 m (the default walker)"
 controller:
   desired_head_lead_m: 0.08
   desired_head_height_m: 1.75
