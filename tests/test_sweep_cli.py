@@ -384,7 +384,7 @@ def test_an_interrupt_lost_in_a_gc_callback_still_ends_the_sweep():
 
 # ------------------------------------------------------------ --alone: one key at a time
 ALONE_ARGS = ["--base", "default", "--alone", "controller.kp[2]=+-10%",
-              "--alone", "ground_friction=0.6", "--set", "drm_monitor.enabled=false",
+              "--alone", "controller.desired_head_height_m=1.7", "--set", "drm_monitor.enabled=false",
               "--duration", "0.6", "--quiet"]
 
 
@@ -395,18 +395,19 @@ def test_alone_runs_the_centre_then_each_value_with_only_its_key_changed(tmp_pat
     assert main([*ALONE_ARGS, "--out", str(out), "--workers", "1"]) == 0
     table = pd.read_parquet(out / RUNS_FILE)
     sweep = json.loads((out / SWEEP_FILE).read_text())
-    assert list(table.columns) == ["run_id", "overrides", "controller.kp[2]", "ground_friction",
+    assert list(table.columns) == ["run_id", "overrides", "controller.kp[2]",
+                                   "controller.desired_head_height_m",
                                    *OUTCOME_COLUMNS]
     # Run 0 is the base (with the --set); then each value alone, the other key at the base's.
-    assert list(zip(table["controller.kp[2]"], table["ground_friction"])) == [
-        (1100.0, 0.7), (990.0, 0.7), (1210.0, 0.7), (1100.0, 0.6)]
+    assert list(zip(table["controller.kp[2]"], table["controller.desired_head_height_m"])) == [
+        (1100.0, 1.75), (990.0, 1.75), (1210.0, 1.75), (1100.0, 1.7)]
     assert [json.loads(o) for o in table["overrides"]] == [
         {"drm_monitor.enabled": False},
         {"drm_monitor.enabled": False, "controller.kp[2]": 990.0},
         {"drm_monitor.enabled": False, "controller.kp[2]": 1210.0},
-        {"drm_monitor.enabled": False, "ground_friction": 0.6}]
+        {"drm_monitor.enabled": False, "controller.desired_head_height_m": 1.7}]
     assert sweep["spec"]["alone"] == [["controller.kp[2]", [990.0, 1210.0]],
-                                      ["ground_friction", [0.6]]]
+                                      ["controller.desired_head_height_m", [1.7]]]
     # The centre is the base scenario's own walk, the same numbers as simulated here.
     scenario = load_scenario("default")
     scenario.drm_monitor.enabled = False
@@ -415,12 +416,14 @@ def test_alone_runs_the_centre_then_each_value_with_only_its_key_changed(tmp_pat
     for column in OUTCOME_COLUMNS:
         if column not in TIMING_COLUMNS:
             assert _same(here[column], table.iloc[0][column]), column
-    # Each changed value reaches its worker's diagram: four different walks.
+    # Each changed value reaches its worker's diagram: four different walks (a key of the
+    # law, which acts from t = 0; friction 0.6 instead of 0.7 moves this 0.6 s walk by
+    # 1e-12 only, no foot slipping, and its mean waist was the base's on Drake 1.58).
     assert table["mean_waist_height_m"].nunique() == 4
     assert not table["fell"].any()
     text = (out / "table.md").read_text()
     assert "| `controller.kp[2]` | 1100 | - | 990 (-10 %) | 1210 (+10 %) | - |" in text
-    assert "| `ground_friction` | 0.7 | - | 0.6 (-14 %) | 0.7 | - |" in text
+    assert "| `controller.desired_head_height_m` | 1.75 | - | 1.7 (-3 %) | 1.75 | - |" in text
     assert (out / "outcomes_alone.png").read_bytes()[:4] == b"\x89PNG"
     # --resume with no spec arguments reads the spec (its alone keys too): nothing to run.
     assert main(["--out", str(out), "--resume", "--quiet"]) == 0
