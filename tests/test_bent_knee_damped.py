@@ -1,21 +1,23 @@
 """The exploratory bent_knee_damped scenario (docs/lift_walker.md, "Ordering the waist
-by Kz on the centred walker", "The damped walker in the paper's band" and "The
-lean damped walker").
+by Kz on the centred walker", "The damped walker in the paper's band", "The lean damped
+walker" and "The leaner damped walker").
 
 bent_knee_centered with the head speed damper (controller.head_speed_damping,
 b = 200 N s/m about 0.35 m/s), the swing path lengthened from 0.75 s to
 0.80 s, the head target raised from 1.67 m to 1.75 m, a bent-knee start
-(0.3 rad), the two swing-knee rules the planner overrides switched off and
-the values inherited from high_gain rounded: over Kz = 700-1500 the waist
-rises with Kz, and at the paper's gains the walk is in the paper's band
-(0.43 m, 2.15 km/h within 15 %) without a limp.
-Measured for these tests (6 s walks, means after the first 5 exchanges):
-Kz = 700: waist 0.812 m, support knee 0.525 rad, steps 0.38-0.54 m;
-Kz = 950: waist 0.815 m, knee 0.473 rad, mean step 0.447 m, 2.19 km/h,
-steps 0.439-0.456 m;
-Kz = 1100: waist 0.820 m, knee 0.414 rad, mean step 0.448 m, 2.18 km/h,
-steps 0.434-0.456 m;
-Kz = 1500: waist 0.825 m, knee 0.346 rad, steps 0.431-0.458 m;
+(0.3 rad), the two swing-knee rules the planner overrides switched off, the
+values inherited from high_gain rounded, the push-off off and the pelvis
+upright: over Kz = 700-1500 the waist rises with Kz, and at the paper's
+gains the walk is in the paper's band (0.43 m, 2.15 km/h within 15 %)
+without a limp.
+Measured for these tests (6 s walks, means after the first 5 exchanges; the
+same to the digit on Drake 1.51.1 and 1.58.0):
+Kz = 700: waist 0.805 m, support knee 0.574 rad, steps 0.39-0.54 m (it limps);
+Kz = 950: waist 0.812 m, knee 0.497 rad, mean step 0.448 m, 2.23 km/h,
+steps 0.443-0.452 m;
+Kz = 1100: waist 0.817 m, knee 0.440 rad, mean step 0.449 m, 2.21 km/h,
+steps 0.436-0.459 m;
+Kz = 1500: waist 0.823 m, knee 0.357 rad, steps 0.424-0.449 m;
 bent_knee_centered at 700: two backward steps at the start (-0.10, -0.15 m),
 then steps of 0.20-0.80 m.
 """
@@ -40,7 +42,7 @@ def _walk(base: str, kz: float):
     return result, row_from_walk(result.data, result.summary, drm=False)
 
 
-def test_the_walker_differs_from_bent_knee_centered_by_its_damper_path_head_target_start_and_roundings():
+def test_the_walker_differs_from_bent_knee_centered_by_its_damper_path_head_target_start_roundings_and_two_parts_less():
     damped = scenario_as_dict(load_scenario("bent_knee_damped"))
     centered = scenario_as_dict(load_scenario("bent_knee_centered"))
     changed = {line.split(":")[0] for line in differences(damped, centered)}
@@ -56,18 +58,23 @@ def test_the_walker_differs_from_bent_knee_centered_by_its_damper_path_head_targ
         # The two swing-knee rules the planner overrides (inert, switched off).
         "controller.knee_pd.swing_extend", "controller.knee_pd.extend_at_mid_swing",
         # high_gain's values, rounded.
-        "controller.desired_head_lead_m", "controller.trunk_upright.pitch_rad",
+        "controller.desired_head_lead_m",
         "controller.swing_leg_planner.landing_ahead_m",
         "controller.swing_leg_planner.clearance_m",
         "controller.swing_leg_planner.reference_speed_mps",
-        "controller.push_off.torque_nm", "controller.swing_ankle_level.toe_up_rad",
+        "controller.swing_ankle_level.toe_up_rad",
         "controller.swing_ankle_level.max_nm", "joint_pd.gains.knees.kp",
-        "initial.forward_speed_mps"}
+        "initial.forward_speed_mps",
+        # Two parts' values gone: no push-off, the pelvis held upright.
+        "controller.push_off.enabled", "controller.trunk_upright.pitch_rad"}
     controller = load_scenario("bent_knee_damped").controller
     damper = controller.head_speed_damping
     assert (damper.damping_ns_per_m, damper.reference_speed_mps) == (200.0, 0.35)
     assert controller.swing_leg_planner.duration_s == 0.80
     assert controller.desired_head_height_m == 1.75
+    assert not controller.push_off.enabled and controller.trunk_upright.pitch_rad == 0.0
+    # push_off's stand-in stays (without both the walker falls at Kz 900 / 950).
+    assert controller.knee_pd.extend_when_loaded
 
 
 def _significant_figures(value: float) -> int:
@@ -95,7 +102,6 @@ def test_every_free_value_of_the_walker_is_rounded():
         "desired_head_lead_m": c.desired_head_lead_m,
         "desired_head_speed_mps": c.desired_head_speed_mps,
         "desired_head_height_m": c.desired_head_height_m,
-        "trunk_upright.pitch_rad": c.trunk_upright.pitch_rad,
         "sole_clip.fraction": c.sole_clip.fraction,
         "knee_pd.unload_fraction": c.knee_pd.unload_fraction,
         "swing_leg_planner.duration_s": c.swing_leg_planner.duration_s,
@@ -103,8 +109,6 @@ def test_every_free_value_of_the_walker_is_rounded():
         "swing_leg_planner.speed_gain_s": c.swing_leg_planner.speed_gain_s,
         "swing_leg_planner.clearance_m": c.swing_leg_planner.clearance_m,
         "swing_leg_planner.reference_speed_mps": c.swing_leg_planner.reference_speed_mps,
-        "push_off.torque_nm": c.push_off.torque_nm,
-        "push_off.phase": c.push_off.phase,
         "swing_ankle_level.kp": c.swing_ankle_level.kp,
         "swing_ankle_level.max_nm": c.swing_ankle_level.max_nm,
         "support_knee_spring.stiffness_nm_per_rad": c.support_knee_spring.stiffness_nm_per_rad,
@@ -120,6 +124,7 @@ def test_every_free_value_of_the_walker_is_rounded():
     for group in ("posture", "hips", "knees"):
         free[f"joint_pd.gains.{group}.kp"] = gains[group].kp
         free[f"joint_pd.gains.{group}.kd"] = gains[group].kd
+    assert len(free) == 26  # the region's values (docs/lift_walker.md, l_region)
     assert {key: value for key, value in free.items() if not _rounded(value)} == {}
     assert _rounded(1.75) and _rounded(0.035) and _rounded(300.0) and _rounded(0.0)
     # high_gain's own values are not all rounded: the check can fail.

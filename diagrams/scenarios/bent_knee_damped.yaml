@@ -1,10 +1,11 @@
 # Exploratory (issue 14, docs/lift_walker.md: "The damped walker in the
-# paper's band (sweeps db01-db19)" and "The lean damped walker (sweeps
-# s18)"): bent_knee_centered with a horizontal damper at the camera point
-# (controller.head_speed_damping: F_x = -b (v_Cx - v_ref) through J_h's x
-# row, v_Cx from the joint encoders, low-passed 30 ms), the swing path
-# lengthened, the head target raised, a bent-knee start, and the values
-# inherited from high_gain rounded. Kz 1100; every other value is
+# paper's band (sweeps db01-db19)", "The lean damped walker (sweeps s18)"
+# and "The leaner damped walker (sweeps s19)"): bent_knee_centered with a
+# horizontal damper at the camera point (controller.head_speed_damping:
+# F_x = -b (v_Cx - v_ref) through J_h's x row, v_Cx from the joint
+# encoders, low-passed 30 ms), the swing path lengthened, the head target
+# raised, a bent-knee start, the values inherited from high_gain rounded,
+# the push-off off and the pelvis upright. Kz 1100; every other value is
 # bent_knee_centered's (spring 120 N m/rad about 0.30 rad, Raibert speed
 # gain 0.20 s).
 # - head_speed_damping b 200 N s/m about v_ref 0.35 m/s: without it the
@@ -22,30 +23,36 @@
 # - knee_pd.swing_extend, extend_at_mid_swing off: under the swing-leg
 #   planner they never write the swing knee's last target (inert,
 #   tests/test_bent_knee_centered.py), so their three values are not free.
-# - rounded: head lead 0.076 -> 0.08 m, pelvis pitch 0.026 -> 0.03 rad,
-#   landing 0.196 -> 0.20 m, clearance 0.057 -> 0.06 m, the planner's
-#   reference speed 0.597 -> 0.60 m/s, push-off 12.605 -> 12 N m, swing
-#   sole level (toe_up 0) with its limit 90 N m, knee PD kp 300 N m/rad,
-#   start speed 0.45 m/s: each inside its +-10 % region (region30).
-# Measured at these values (30 s, s18 n_kz, n_cam, n_push; the doc's last
-# section): Kz = 700-1500 (9 values) walk in the paper's band, the waist
-# 0.811 -> 0.825 m; the camera layer walks 60 s at Kz 900 / 950 / 1100;
-# 15 N s pushes forward and back at four phases are survived. The default
+# - rounded: head lead 0.076 -> 0.08 m, landing 0.196 -> 0.20 m,
+#   clearance 0.057 -> 0.06 m, the planner's reference speed 0.597 -> 0.60
+#   m/s, swing sole level (toe_up 0) with its limit 90 N m, knee PD kp 300
+#   N m/rad, start speed 0.45 m/s: each inside its +-10 % region (region30).
+# - push_off off and the pelvis pitch 0 (upright; 0.026 rad): each can go
+#   alone and the walk stays in the band (s18 n_ablate_1100); push_off and
+#   knee_pd.extend_when_loaded stand in for each other (without both it
+#   falls at Kz 900 / 950, s18 n_combo), so extend_when_loaded stays. Three
+#   free values fewer (the push-off's torque and phase, the pitch).
+# Measured at these values (30 s, s18 l_kz, l_cam, l_push, l_region, s19
+# m_*; docs/lift_walker.md "The leaner damped walker"): Kz = 700-1500 (9
+# values) walk in the paper's band, the waist 0.807 -> 0.824 m; the camera
+# layer walks 60 s at Kz 900 / 950 / 1100; 15 N s pushes forward and back at
+# four phases are survived; each of the 26 free values +-10 % alone walks
+# 30 s. The default
 # walker (default.yaml: this scenario with the DRM monitor) since 18
 # December 2026. The bent-knee start leaves the rear sole 1.2 mm above the
 # ground at t = 0 (thigh 0.38 m, shank 0.40 m: the two legs' heights differ
 # once the knees bend); not corrected (it would change every walk above).
 base: bent_knee_centered
 name: bent_knee_damped
-description: "augmented VLS, Kp = diag[20, 290, 1100], no gravity compensation, a bent support-knee spring, a 0.8 s paced swing with a Raibert speed gain of 0.2 s, a 200 N s/m head speed damper about 0.35 m/s, the head target at 1.75 m (the default walker)"
+description: "augmented VLS, Kp = diag[20, 290, 1100], no gravity compensation, a bent support-knee spring, a 0.8 s paced swing with a Raibert speed gain of 0.2 s, a 200 N s/m head speed damper about 0.35 m/s, the head target at 1.75 m, no push-off (the default walker)"
 controller:
   desired_head_lead_m: 0.08
   desired_head_height_m: 1.75
-  trunk_upright: {pitch_rad: 0.03}
+  trunk_upright: {pitch_rad: 0.0}
   knee_pd: {swing_extend: false, extend_at_mid_swing: false}
   head_speed_damping: {enabled: true, damping_ns_per_m: 200.0, reference_speed_mps: 0.35}
   swing_leg_planner: {duration_s: 0.80, landing_ahead_m: 0.20, clearance_m: 0.06, reference_speed_mps: 0.60}
-  push_off: {torque_nm: 12.0}
+  push_off: {enabled: false}
   swing_ankle_level: {toe_up_rad: 0.0, max_nm: 90.0}
 joint_pd:
   gains:

@@ -11,10 +11,11 @@
 # controller but through the camera, the encoders and the gait-state
 # system's contacts (the support-rooted J_h itself is evaluated at the
 # plant's configuration, as in every scenario).
-# Measured at bent_knee_damped's values of 18 December 2026 (sweep n_cam,
-# 60 s): walks at the paper's three gains, Kz = 900 / 950 / 1100 (81 / 81 /
-# 80 steps, 0.449 / 0.445 / 0.452 m, 2.20 / 2.18 / 2.19 km/h, alternation
-# 4-5 mm), the walks without the camera to a millimetre.
+# Measured at bent_knee_damped's values of 18 December 2026, without the
+# push-off and with the pelvis upright (sweep l_cam, 60 s; docs/lift_walker.md
+# "The leaner damped walker"): walks at the paper's three gains, Kz = 900 /
+# 950 / 1100 (82 / 82 / 81 steps, 0.451 / 0.449 / 0.452 m, 2.23 / 2.22 /
+# 2.22 km/h, alternation 4-6 mm), the walks without the camera to 2 mm.
 base: bent_knee_damped
 name: bent_knee_damped_camera
 description: "bent_knee_damped with a 60 Hz camera (17 ms frames, 17 ms late, 1 mm / 2 mrad noise) and the pose estimator (exploratory)"
