@@ -37,7 +37,7 @@
 # values) walk in the paper's band, the waist 0.807 -> 0.824 m; the camera
 # layer walks 60 s at Kz 900 / 950 / 1100; 15 N s pushes forward and back at
 # four phases are survived; each of the 26 free values +-10 % alone walks
-# 30 s. The default
+# 30 s, 24 of them +-25 % (head height -25 % and path +25 % fall). The default
 # walker (default.yaml: this scenario with the DRM monitor) since 18
 # December 2026. The bent-knee start leaves the rear sole 1.2 mm above the
 # ground at t = 0 (thigh 0.38 m, shank 0.40 m: the two legs' heights differ
