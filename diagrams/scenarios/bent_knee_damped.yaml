@@ -32,6 +32,10 @@
 #   knee_pd.extend_when_loaded stand in for each other (without both it
 #   falls at Kz 900 / 950, s18 n_combo), so extend_when_loaded stays. Three
 #   free values fewer (the push-off's torque and phase, the pitch).
+# - every part left is needed somewhere (s19 m_ablate_*, c_kz): without the
+#   damper, the spring or extend_when_loaded it falls at Kz 1100, without
+#   swing_ankle_level it limps 40-111 mm, without sole_clip it falls at Kz
+#   1500 (18.8 s).
 # Measured at these values (30 s, s18 l_kz, l_cam, l_push, l_region, s19
 # m_*; docs/lift_walker.md "The leaner damped walker"): Kz = 700-1500 (9
 # values) walk in the paper's band, the waist 0.807 -> 0.824 m; the camera
