@@ -45,10 +45,30 @@ measures N (walk, standing, replay) triples in the process and prints each
 ratio and the range. ``--profile`` adds the time per 3 ms control cycle of
 each of the project's systems (perf_counter around their Python callbacks, in
 a separate walking run, so that the timed runs are not slowed by it).
+
+``--stages`` measures where the diagram's extra time goes, instead of the
+three runs above: the walking diagram is timed with the project's systems'
+computations replaced, stage by stage, by what they wrote in a recording
+walk (each update sets its discrete state to the values recorded at its
+time: the same walk, bit for bit, which the script checks):
+
+1. the walk, as vls-walk runs it;
+2. the controller's update replayed, its inputs still evaluated (the pose
+   sensor's X_HR, the gait report, the state), as its update evaluates them;
+3. the controller's update replayed without evaluating its inputs;
+4. the gait-state system's update replayed too;
+5. the plant alone walking the same walk (run 3 above).
+
+The differences of their times, in units of the plant's own time, are what
+the controller's own computation (the law and its parts), its inputs, the
+gait-state update and the rest (the Python systems' events and ports, the
+framework, the loggers and the fall monitor) cost: stage 4 is the floor of
+the diagram's design with no control computation at all.
 """
 
 import argparse
 import collections
+import contextlib
 import copy
 import functools
 import time
@@ -65,6 +85,8 @@ from pydrake.trajectories import PiecewisePolynomial
 from diagrams.scenario import load_scenario
 from diagrams.walking import FallMonitor, add_walking_plant, build_walking_diagram
 from models.humanoid import add_ground, add_humanoid
+from systems.gait_state import GaitStateSystem
+from systems.vls_law import VlsLaw
 
 
 class _TimedSimulator:
@@ -228,6 +250,115 @@ def _measure(scenario, recorded, duration, chunk):
     return walk, standing, replay, error
 
 
+def _recording(update, table):
+    """update, then table[t] = each discrete group's new value (one recording walk)."""
+    def recorded_update(self, context, discrete_state):
+        update(self, context, discrete_state)
+        table[context.get_time()] = [discrete_state.get_value(group).copy()
+                                     for group in range(discrete_state.num_groups())]
+    return recorded_update
+
+
+def _replaying(table, *, evaluate_inputs):
+    """An update that sets each discrete group to table[t], optionally evaluating the inputs first."""
+    def replayed_update(self, context, discrete_state):
+        if evaluate_inputs:
+            for index in range(self.num_input_ports()):
+                self.get_input_port(index).Eval(context)
+        for group, value in enumerate(table[context.get_time()]):
+            discrete_state.set_value(group, value)
+    return replayed_update
+
+
+@contextlib.contextmanager
+def _updates_replaced(replacements):
+    """Class update methods replaced while diagrams are built (events bind them at construction)."""
+    saved = [(cls, name, cls.__dict__[name]) for cls, name, _ in replacements]
+    try:
+        for cls, name, function in replacements:
+            setattr(cls, name, function)
+        yield
+    finally:
+        for cls, name, function in saved:
+            setattr(cls, name, function)
+
+
+# The updates --stages replaces: (class, name of its update method).
+_CONTROLLER_UPDATE = (VlsLaw, "_Update")
+_GAIT_STATE_UPDATE = (GaitStateSystem, "_update")
+
+
+def _measure_stages(scenario, duration, chunk):
+    """Times the walk with the project's computations replaced stage by stage (see --stages).
+
+    Returns [(label, _TimedSimulator, final-state error)] from the walk to
+    the plant alone, and the recorded walk's simulated seconds.
+    """
+    controller_table, gait_table = {}, {}
+    recording = [(*_CONTROLLER_UPDATE, _recording(getattr(*_CONTROLLER_UPDATE), controller_table)),
+                 (*_GAIT_STATE_UPDATE, _recording(getattr(*_GAIT_STATE_UPDATE), gait_table))]
+    with _updates_replaced(recording):
+        recorded = _record_plant_inputs(scenario, duration)
+    stages = (
+        ("walk (vls-walk's diagram)", []),
+        ("controller's update replayed, inputs evaluated",
+         [(*_CONTROLLER_UPDATE, _replaying(controller_table, evaluate_inputs=True))]),
+        ("controller's update replayed",
+         [(*_CONTROLLER_UPDATE, _replaying(controller_table, evaluate_inputs=False))]),
+        ("controller's and gait state's updates replayed",
+         [(*_CONTROLLER_UPDATE, _replaying(controller_table, evaluate_inputs=False)),
+          (*_GAIT_STATE_UPDATE, _replaying(gait_table, evaluate_inputs=False))]),
+    )
+    runs = []
+    for label, replacements in stages:
+        with _updates_replaced(replacements):
+            simulator, root, handles = _walking_simulator(scenario)
+        plant, instance = handles.plant, handles.humanoid.model_instance
+        plant_context = plant.GetMyContextFromRoot(root)
+
+        def error(plant=plant, instance=instance, plant_context=plant_context):
+            final = plant.GetPositionsAndVelocities(plant_context, instance)
+            return float(np.max(np.abs(final - recorded["final_state"])))
+
+        runs.append((label, _TimedSimulator(label, simulator), error))
+    replay_simulator, replay_error = _replay_simulator(scenario, recorded)
+    runs.append(("plant alone, same walk", _TimedSimulator("replay", replay_simulator), replay_error))
+    timed = [run[1] for run in runs]
+    for run in timed:
+        run.simulator.Initialize()
+    end = min(duration, recorded["simulated_s"])
+    if chunk is None:
+        for run in timed:
+            run.advance_to(end)
+    else:
+        k = 0
+        while timed[0].time() < end - 1e-12:
+            target = min((k + 1) * chunk, end)
+            for run in timed:
+                run.advance_to(target)
+            timed = timed[1:] + timed[:1]
+            k += 1
+    complete = runs[0][1].time() >= recorded["simulated_s"] - 1e-12
+    return [(label, run, error() if complete else float("nan")) for label, run, error in runs]
+
+
+def _print_stages(stages):
+    """Each stage's time in units of the plant alone's, and what each replaced computation cost."""
+    plant_wall = stages[-1][1].wall
+    ratios = [run.wall / plant_wall for _, run, _ in stages]
+    for (label, run, error), ratio in zip(stages, ratios):
+        print(f"{label:48s}: {run.time():6.3f} s simulated in {run.wall:6.2f} s wall, "
+              f"{ratio:5.2f} x the plant's time (final state off by {error:.1e})")
+    costs = (("the controller's own computation (the law, its parts)", ratios[0] - ratios[1]),
+             ("the controller's inputs (X_HR, gait report, state)", ratios[1] - ratios[2]),
+             ("the gait-state update", ratios[2] - ratios[3]),
+             ("the rest (events, ports, framework, loggers, monitor)", ratios[3] - ratios[4]))
+    print("cost in units of the plant's own time in the same walk:")
+    for label, cost in costs:
+        print(f"  {label:56s} {cost:5.2f}")
+    return ratios
+
+
 def _chunk_ratios(plant_run, walk):
     """Per-turn ratios plant RTF / walk RTF (the same simulated span in both)."""
     return np.array([(s_p / w_p) / (s_w / w_w) for (s_p, w_p), (s_w, w_w)
@@ -294,6 +425,9 @@ def main(argv=None):
                         help="run the three simulators one after the other, not interleaved")
     parser.add_argument("--profile", action="store_true",
                         help="also time each of the project's systems per control cycle")
+    parser.add_argument("--stages", action="store_true",
+                        help="time the walk with the project's computations replaced stage by stage "
+                             "(where the diagram's extra time goes), instead of the three runs")
     args = parser.parse_args(argv)
     if not args.duration > 0.0:
         parser.error(f"--duration must be positive, got {args.duration}")
@@ -309,6 +443,18 @@ def main(argv=None):
           f"controller period {scenario.controller.control_period_s:g} s, "
           + ("one run after the other" if chunk is None else
              f"interleaved in turns of {chunk:g} s"))
+    if args.stages:
+        totals = []
+        for repeat in range(max(1, args.repeats)):
+            if args.repeats > 1:
+                print(f"run {repeat + 1}:")
+            totals.append(_print_stages(_measure_stages(scenario, args.duration, chunk)))
+        if args.repeats > 1:
+            print(f"whole diagram / plant alone over {len(totals)} runs: "
+                  f"{min(t[0] for t in totals):.2f} .. {max(t[0] for t in totals):.2f}; "
+                  f"with no control computation (both updates replayed): "
+                  f"{min(t[3] for t in totals):.2f} .. {max(t[3] for t in totals):.2f}")
+        return
     recorded = _record_plant_inputs(scenario, args.duration)
     ratios = collections.defaultdict(list)
     for repeat in range(max(1, args.repeats)):

@@ -316,6 +316,33 @@ def test_replayed_plant_inputs_reproduce_the_walk(mode):
     assert turns == ([] if mode else ["3", "3"])
 
 
+@pytest.mark.slow
+def test_bench_walk_stages_replay_the_same_walk():
+    """bench_walk --stages: each stage (the controller's update replayed with and without
+    its inputs evaluated, then the gait-state update replayed too) walks the recorded walk
+    bit for bit, the plant alone too, so that the differences of their times are what the
+    replaced computations cost; the four costs add up to the whole diagram's ratio minus 1."""
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    result = subprocess.run(
+        [sys.executable, str(root / "benchmarks" / "bench_walk.py"), "--duration", "0.6", "--stages"],
+        capture_output=True, text=True, timeout=300, cwd=root)
+    assert result.returncode == 0, result.stderr
+    stages = re.findall(r"^(.+?)\s*:\s+0\.600 s simulated in\s+[\d.]+ s wall,\s+([\d.]+) x the plant's time "
+                        r"\(final state off by (\S+)\)$", result.stdout, flags=re.MULTILINE)
+    assert [label for label, _, _ in stages] == [
+        "walk (vls-walk's diagram)", "controller's update replayed, inputs evaluated",
+        "controller's update replayed", "controller's and gait state's updates replayed",
+        "plant alone, same walk"], result.stdout
+    assert all(float(error) == 0.0 for _, _, error in stages), result.stdout
+    assert float(stages[-1][1]) == 1.0
+    costs = [float(c) for c in re.findall(r"^  the .+?\s+(-?[\d.]+)$", result.stdout, flags=re.MULTILINE)]
+    assert len(costs) == 4, result.stdout
+    assert sum(costs) == pytest.approx(float(stages[0][1]) - 1.0, abs=0.03)
+
+
 def test_gait_parameters_reach_the_gait_state_system():
     from diagrams.scenario import load_scenario_from_string
 
