@@ -1,7 +1,7 @@
 """Real-time factor of the walking diagram against the same plant stepping alone.
 
     python benchmarks/bench_walk.py [--duration S] [--scenario NAME] [--repeats N]
-                                    [--chunk S | --sequential] [--profile]
+                                    [--chunk S | --sequential] [--profile | --stages]
 
 Measures three simulators of the same scenario, in one process:
 
@@ -433,6 +433,8 @@ def main(argv=None):
         parser.error(f"--duration must be positive, got {args.duration}")
     if not args.sequential and not args.chunk > 0.0:
         parser.error(f"--chunk must be positive, got {args.chunk}")
+    if args.stages and args.profile:
+        parser.error("--stages and --profile measure different runs; give one of them")
     chunk = None if args.sequential else args.chunk
     scenario = load_scenario(args.scenario)
     # The walking systems only: the DRM monitor has its own benchmark
