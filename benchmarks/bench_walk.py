@@ -232,22 +232,32 @@ def _measure(scenario, recorded, duration, chunk):
     replay = _TimedSimulator("replay", replay_simulator)
     for timed in (walk, standing, replay):
         timed.simulator.Initialize()
-    end = min(duration, recorded["simulated_s"])
-    if chunk is None:
-        walk.advance_to(end)
-        standing.advance_to(walk.time())
-        replay.advance_to(walk.time())
-    else:
-        order = [walk, standing, replay]
-        k = 0
-        while walk.time() < end - 1e-12:
-            target = min((k + 1) * chunk, end)
-            for timed in order:
-                timed.advance_to(target)
-            order = order[1:] + order[:1]
-            k += 1
+    _advance_all([walk, standing, replay], min(duration, recorded["simulated_s"]), chunk)
     error = replay_error() if replay.time() >= recorded["simulated_s"] - 1e-12 else float("nan")
     return walk, standing, replay, error
+
+
+def _advance_all(timed, end, chunk):
+    """Advances the _TimedSimulators to end [s]: one after the other (chunk None), else in turns.
+
+    The first one leads: the others follow it to where it stops. In turns of
+    chunk simulated seconds, the order rotates from turn to turn, so that the
+    machine's drift hits them all alike.
+    """
+    lead = timed[0]
+    if chunk is None:
+        lead.advance_to(end)
+        for run in timed[1:]:
+            run.advance_to(lead.time())
+        return
+    order = list(timed)
+    k = 0
+    while lead.time() < end - 1e-12:
+        target = min((k + 1) * chunk, end)
+        for run in order:
+            run.advance_to(target)
+        order = order[1:] + order[:1]
+        k += 1
 
 
 def _recording(update, table):
@@ -292,7 +302,8 @@ def _measure_stages(scenario, duration, chunk):
     """Times the walk with the project's computations replaced stage by stage (see --stages).
 
     Returns [(label, _TimedSimulator, final-state error)] from the walk to
-    the plant alone, and the recorded walk's simulated seconds.
+    the plant alone; the errors are NaN if the recording walk did not reach
+    its end (it cannot, being deterministic, short of an interruption).
     """
     controller_table, gait_table = {}, {}
     recording = [(*_CONTROLLER_UPDATE, _recording(getattr(*_CONTROLLER_UPDATE), controller_table)),
@@ -323,21 +334,9 @@ def _measure_stages(scenario, duration, chunk):
         runs.append((label, _TimedSimulator(label, simulator), error))
     replay_simulator, replay_error = _replay_simulator(scenario, recorded)
     runs.append(("plant alone, same walk", _TimedSimulator("replay", replay_simulator), replay_error))
-    timed = [run[1] for run in runs]
-    for run in timed:
+    for _, run, _ in runs:
         run.simulator.Initialize()
-    end = min(duration, recorded["simulated_s"])
-    if chunk is None:
-        for run in timed:
-            run.advance_to(end)
-    else:
-        k = 0
-        while timed[0].time() < end - 1e-12:
-            target = min((k + 1) * chunk, end)
-            for run in timed:
-                run.advance_to(target)
-            timed = timed[1:] + timed[:1]
-            k += 1
+    _advance_all([run for _, run, _ in runs], min(duration, recorded["simulated_s"]), chunk)
     complete = runs[0][1].time() >= recorded["simulated_s"] - 1e-12
     return [(label, run, error() if complete else float("nan")) for label, run, error in runs]
 
